@@ -33,7 +33,7 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -132,6 +132,19 @@ class LaserFrame(NamedTuple):
     stamp_ns: int
     range_m: tuple[float, float, float]
     request_id: int
+
+
+class StateEstimator(Protocol):
+    """The robot computer's estimators (e.g. live localization), run inside the tick.
+
+    ``update`` is called in the state update step of every tick, after the frames were
+    decoded (the controller's ``new_imu``, wheel feedback, ...); ``annotate`` completes the
+    :class:`RobotState` snapshot the mission reads (e.g. its ``T_map_base``).
+    """
+
+    def update(self, controller: Controller, now_ns: int) -> None: ...
+
+    def annotate(self, state: RobotState) -> RobotState: ...
 
 
 class MissionOutput(NamedTuple):
@@ -238,6 +251,8 @@ class Controller:
         # first-order low pass of the apparent gravity, one step per IMU sample
         self._g_alpha = 1.0 - math.exp(-2.0 * math.pi * cfg.gravity_cutoff_hz / cfg.imu_rate_hz)
         self._mission: MissionLink | None = None
+        self.estimator: StateEstimator | None = None
+        self.estimator_ns = 0  # wall time in the estimator, left out of exec_us
         self.latest_state: RobotState | None = None
         self._exec_ns = np.zeros(1 << 16, dtype=np.int64)
         self._n_exec = 0
@@ -246,6 +261,10 @@ class Controller:
     # ================================================================== public
     def attach_mission(self, link: MissionLink) -> None:
         self._mission = link
+
+    def attach_estimator(self, estimator: StateEstimator) -> None:
+        """Run ``estimator`` in every tick's state update (see :class:`StateEstimator`)."""
+        self.estimator = estimator
 
     def set_references(self, refs: References, stamp_ns: int) -> None:
         """New references (what the mission task does through :class:`MissionLink`)."""
@@ -294,9 +313,17 @@ class Controller:
         # 2. state update
         self._network(now_ns)
         if cycle % self._odom_every == 0 and self._ticks_prev[0] is not None:
-            self.T_odom_base = self.odometry.update(self.feedback_stamp_ns, self.wheel_position_rad)
+            # a copy: the odometry keeps the previous angles, this array is updated in place
+            self.T_odom_base = self.odometry.update(
+                self.feedback_stamp_ns, self.wheel_position_rad.copy()
+            )
             self.odom_stamp_ns = self.feedback_stamp_ns
         self._check_sensors(now_ns)
+        est_before_ns = self.estimator_ns
+        if self.estimator is not None:
+            t1 = time.perf_counter_ns()
+            self.estimator.update(self, now_ns)
+            self.estimator_ns += time.perf_counter_ns() - t1
         # 3. references (the mission task's latest output)
         if self._mission is not None:
             self._mission.poll(self, now_ns)
@@ -304,7 +331,8 @@ class Controller:
         self._control_and_write(now_ns)
         if self._mission is not None and self._mission.wants_state(cycle):
             self.latest_state = self.robot_state(now_ns)
-        self._exec_ns[self._n_exec % len(self._exec_ns)] = time.perf_counter_ns() - t0
+        t_est = self.estimator_ns - est_before_ns
+        self._exec_ns[self._n_exec % len(self._exec_ns)] = time.perf_counter_ns() - t0 - t_est
         self._n_exec += 1
 
     def drain(self, now_ns: int) -> None:
@@ -560,7 +588,7 @@ class Controller:
         omega = self.yaw_rate_rad_s
         if not math.isfinite(omega):
             omega = r * 0.5 * float(w[1] + w[3] - w[0] - w[2]) / self.description.track_width_m
-        return RobotState(
+        state = RobotState(
             stamp_ns=now_ns,
             wheel_position_rad=self.wheel_position_rad.copy(),
             wheel_velocity_rad_s=w.copy(),
@@ -576,6 +604,11 @@ class Controller:
             base_omega_rad_s=omega,
             safe_state=self.safe_state,
         )
+        if self.estimator is not None:
+            t0 = time.perf_counter_ns()
+            state = self.estimator.annotate(state)
+            self.estimator_ns += time.perf_counter_ns() - t0
+        return state
 
     @property
     def ready(self) -> bool:

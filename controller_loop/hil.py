@@ -18,7 +18,9 @@ frame sent: it writes the raw traffic with :class:`CanLogWriter` (``.blf``, read
 python-can) and accounts the bus load of each control cycle from the frames' worst-case bit
 lengths (the virtual bus has no bandwidth).
 
-LiDAR scans do not go over CAN: :attr:`HilRig.lidar` is the in-process channel they arrive on.
+LiDAR scans do not go over CAN: :attr:`HilRig.lidar` is the in-process channel they arrive on
+(the recorder's); :meth:`HilRig.subscribe_lidar` gives other readers (live localization) their
+own copy of the stream.
 """
 
 from __future__ import annotations
@@ -334,6 +336,7 @@ class HilRig:
             # with profile=True: CPU time [ns] of this thread per part (robust to preemption)
             self.profile_ns: Counter[str] = Counter()
             self.lidar: deque[LidarScan] = deque()
+            self._lidar_subscribers: list[deque[LidarScan]] = []
             tasks = [] if self.mission_link is None else [self.mission_link.task]
             if clock == "lockstep":
                 self.clock: Any = LockStepClock(self._advance, start_ns=plant.time_ns)
@@ -359,6 +362,13 @@ class HilRig:
         Frames sent on it bypass the monitor; the rig shuts it down in :meth:`close`.
         """
         return self._open_bus()
+
+    def subscribe_lidar(self) -> deque[LidarScan]:
+        """Another reader of the LiDAR channel (e.g. live localization): every sweep that
+        arrives from now on is appended to the returned deque too (the reader pops it)."""
+        sub: deque[LidarScan] = deque()
+        self._lidar_subscribers.append(sub)
+        return sub
 
     def block(self, *frame_ids: int) -> None:
         """Drop these frame ids at every receiver from now on (a sender that stopped)."""
@@ -389,6 +399,8 @@ class HilRig:
         scans = plant.poll_lidar()
         if scans:
             self.lidar.extend(scans)
+            for sub in self._lidar_subscribers:
+                sub.extend(scans)
 
     def _advance(self, dt_ns: int) -> None:
         for _ in range(dt_ns // self.plant.step_ns):

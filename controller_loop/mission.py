@@ -16,7 +16,7 @@ from __future__ import annotations
 import enum
 import importlib
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +25,16 @@ if TYPE_CHECKING:
     from waco_tools.scenario.loader import LoadedScenario
 
 F64 = NDArray[np.float64]
+
+
+class MapScan(NamedTuple):
+    """A LiDAR sweep in the map frame as the robot believes it (its localization moved each
+    point with the fused motion over the sweep): for occupancy-map updates."""
+
+    stamp_ns: int  # sweep start
+    points_map_m: F64  # (N, 3) [map, m]
+    origin_map_m: F64  # (3,) the LiDAR's origin at mid-sweep [map, m]
+    accepted: bool  # the sweep's ICP match passed the quality checks
 
 
 @dataclass(frozen=True)
@@ -46,6 +56,7 @@ class RobotState:
     base_omega_rad_s: float
     T_map_base: F64 | None = None  # localization estimate, None until localized
     safe_state: str | None = None  # reason when the controller is in safe state
+    scan: MapScan | None = None  # newest sweep in the map frame (when localization runs)
 
 
 class ArmRefMode(enum.Enum):

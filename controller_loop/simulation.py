@@ -7,6 +7,12 @@ log is what the robot computer records: what it decoded from CAN (/joint_states,
 channel, the mission's reports (/tasks/status, /hal/episode, /mission/state); ground truth
 from the plant on /ground_truth/* (base pose at 100 Hz, the total station per placed dot).
 The raw CAN traffic goes beside the log (``LOG.can.blf``).
+
+Missions that use localization (``uses_localization``, e.g. ``experiment``) get the robot
+computer's live localization (:class:`~controller_loop.robot_computer.RobotComputer`) in the
+loop, fed from the controller's decoded CAN data and its own LiDAR subscription. Placed and
+failed dots are collected for the summary (``tasks``: commanded point, total-station point,
+status).
 """
 
 from __future__ import annotations
@@ -39,7 +45,7 @@ from waco_tools.model.build import build_models
 from waco_tools.robot.description import RobotDescription, load_description
 from waco_tools.scenario.loader import LoadedScenario
 from waco_tools.scenario.schema import CalibrationMission, ExperimentMission, ScriptedMission
-from waco_tools.tasks import task_poses
+from waco_tools.tasks import TaskPose, task_poses
 
 log = logging.getLogger(__name__)
 
@@ -120,6 +126,11 @@ class SimulationSummary:
     clock: str = "lockstep"
     safe_state: str | None = None
     can_log: str | None = None
+    # missions that place dots: one entry per 'dot_placed' report, in order
+    tasks: list[dict[str, Any]] | None = None
+    mission_s: float | None = None  # simulated time until the mission finished
+    localization: dict[str, Any] | None = None  # the robot computer's counters and costs
+    mission_report: dict[str, Any] | None = None  # the mission's own report (timings)
 
     @property
     def realtime_factor(self) -> float:
@@ -138,6 +149,10 @@ class SimulationSummary:
             "can": self.can,
             "safe_state": self.safe_state,
             "can_log": self.can_log,
+            **({"tasks": self.tasks} if self.tasks is not None else {}),
+            **({"mission_s": self.mission_s} if self.mission_s is not None else {}),
+            **({"localization": self.localization} if self.localization is not None else {}),
+            **({"mission_report": self.mission_report} if self.mission_report else {}),
         }
 
 
@@ -151,6 +166,7 @@ class _RunRecorder:
         loaded: LoadedScenario,
         rate_hz: float,
         progress: Callable[[float], None] | None,
+        tasks: list[TaskPose] | None = None,
     ) -> None:
         self.rec = rec
         self.plant = plant
@@ -164,6 +180,8 @@ class _RunRecorder:
         ]
         self._dropped: dict[str, int | None] = {}  # id -> disappear_ns
         self._first_state_cycle: int | None = None
+        self._tasks = {t.dot_id: t for t in tasks or []}
+        self.placements: list[dict[str, Any]] = []  # the summary's 'tasks'
 
     def on_tick(self, cycle: int, now_ns: int, final: bool) -> None:
         rig = self.rig
@@ -210,12 +228,27 @@ class _RunRecorder:
             if kind == "dot_placed":
                 status = str(data.get("status", "placed"))
                 stamp = ev.stamp_ns
+                placed: list[float] | None = None
                 if status == "placed":
                     meas = self.plant.measure_tool_tip()
                     self.rec.ground_truth_total_station(stamp, meas.point_m)
+                    placed = [float(v) for v in meas.point_m]
                 T = np.asarray(data.get("T_map_tool", np.eye(4)), dtype=float)
-                self.rec.task_status(
-                    stamp, str(data["dot_id"]), status, str(data.get("reason", "")), T
+                dot_id = str(data["dot_id"])
+                self.rec.task_status(stamp, dot_id, status, str(data.get("reason", "")), T)
+                task = self._tasks.get(dot_id)
+                self.placements.append(
+                    {
+                        "id": dot_id,
+                        "location": None if task is None else task.location,
+                        "commanded_xyz": None
+                        if task is None
+                        else [float(v) for v in task.position_m],
+                        "placed_xyz": placed,
+                        "status": status,
+                        "reason": str(data.get("reason", "")),
+                        "stamp_s": stamp * 1e-9,
+                    }
                 )
             elif kind == "hal_episode":
                 windows = [(int(a), int(b)) for a, b in data.get("windows_ns", [])]
@@ -228,7 +261,8 @@ class _RunRecorder:
                 log.info("mission state at %.2f s: %s", ev.stamp_ns * 1e-9, text)
                 self.rec.mission_state(ev.stamp_ns, text)
             elif kind == "path_planned":
-                self._drop_on_path(np.asarray(data.get("path_xy", []), dtype=float), now_ns)
+                if data.get("allow_obstacles", True):
+                    self._drop_on_path(np.asarray(data.get("path_xy", []), dtype=float), now_ns)
             else:
                 log.debug("mission event %s at %d ns: %s", kind, ev.stamp_ns, data)
 
@@ -263,16 +297,25 @@ def simulate(
     mission_kind: str | None = None,
     faults: FaultConfig | None = None,
     controller_config: ControllerConfig | None = None,
+    mission_options: dict[str, Any] | None = None,
 ) -> SimulationSummary:
     """Run ``loaded``'s mission through the control loop over virtual CAN and record it.
 
     ``duration_s`` defaults to the mission's duration hint (else the scenario's
     ``duration_s``); without an explicit duration the run also ends when the mission reports
     it is finished. ``mission_kind`` replaces the scenario's mission by that kind's default.
+    ``mission_options`` go to the mission's factory; a ``start_pose`` among them
+    (``PlanarPose``, mapping or ``(x_m, y_m, yaw_deg)``) also becomes the robot's start (plant,
+    log metadata, localization's initial guess).
     """
     if mission_kind is not None:
         loaded = with_mission_kind(loaded, mission_kind)
-    mission = make_mission(loaded)
+    options = dict(mission_options or {})
+    if options.get("start_pose") is not None:
+        from controller_loop.missions.experiment import with_start
+
+        loaded = with_start(loaded, options["start_pose"])
+    mission = make_mission(loaded, **options)
     hint = mission.duration_hint_s
     duration = float(
         duration_s if duration_s is not None else (hint if hint else loaded.spec.duration_s)
@@ -292,7 +335,7 @@ def simulate(
     with Plant(loaded, models.as_built) as plant, writer as w:
         rec = Recorder(w, desc, loaded.spec.sensors.lasers, loaded.calibration)
         rec.static(0, tasks)
-        hooks = _RunRecorder(rec, plant, loaded, cfg.rate_hz, progress)
+        hooks = _RunRecorder(rec, plant, loaded, cfg.rate_hz, progress, tasks)
         rig = HilRig(
             plant,
             controller_config=cfg,
@@ -304,6 +347,12 @@ def simulate(
             on_events=hooks.on_events,
         )
         hooks.rig = rig
+        computer = None
+        if getattr(mission, "uses_localization", False):
+            from controller_loop.robot_computer import RobotComputer
+
+            computer = RobotComputer.from_scenario(loaded, rig.subscribe_lidar())
+            rig.controller.attach_estimator(computer)
         with rig:
             rig.run(duration, stop_when_finished=duration_s is None)
             timing = rig.timing()
@@ -327,6 +376,9 @@ def simulate(
         "lateness_us_p99": round(timing.lateness_us_p99, 1),
     }
     simulated_s = timing.cycles / timing.rate_hz  # shorter when the mission finished early
+    has_dots = isinstance(loaded.spec.mission, ExperimentMission) or bool(hooks.placements)
+    finished_ns = getattr(mission, "finished_ns", None)
+    report = getattr(mission, "report", None)
     summary = SimulationSummary(
         loaded.spec.name,
         round(simulated_s, 6),
@@ -338,6 +390,14 @@ def simulate(
         clock=clock,
         safe_state=safe,
         can_log=str(blf),
+        tasks=hooks.placements if has_dots else None,
+        mission_s=(
+            round(finished_ns * 1e-9 if finished_ns is not None else simulated_s, 3)
+            if has_dots
+            else None
+        ),
+        localization=None if computer is None else computer.stats().as_dict(simulated_s),
+        mission_report=report() if callable(report) else None,
     )
     if safe is not None:
         log.warning("the controller ended in safe state: %s", safe)

@@ -1,0 +1,418 @@
+"""The high-level manager and the experiment mission on an ideal kinematic robot.
+
+:class:`IdealRobot` stands in for the plant and the controller: the base integrates the
+mission's twist exactly, the arm follows POSITION references exactly and integrates VELOCITY
+references, the lasers ray-cast the AS-BUILT model with the TRUE extrinsics at 20 Hz (1 mm
+noise), the spring marker touches the as-built wall. The robot's pose belief is the truth
+composed with a constant localization error (``bias_m``): HAL must remove it. Fast (no
+physics, no CAN) and deterministic; the same mission through the CAN loop and the plant is in
+``test_missions_experiment_sim.py``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from controller_loop.errors import LoopError
+from controller_loop.mission import ArmRefMode, MissionEvent, References, RobotState, make_mission
+from controller_loop.missions.experiment import (
+    ExperimentMissionRunner,
+    ExperimentUnitMission,
+    experiment_units,
+    random_start_poses,
+    unit_scenario,
+)
+from controller_loop.missions.manager import Phase
+from controller_loop.planning.occupancy import footprint_collisions
+from waco_tools.errors import ScenarioError
+from waco_tools.geometry import make_T, planar_T
+from waco_tools.model.build import build_models
+from waco_tools.model.raycast import RayCaster
+from waco_tools.robot.description import EE_FRAME, TOOL_TIP_FRAME, load_description
+from waco_tools.robot.kinematics import ArmKinematics
+from waco_tools.scenario.loader import LoadedScenario, load_scenario
+from waco_tools.scenario.schema import ExperimentMission
+from waco_tools.tasks import task_poses
+
+F64 = np.ndarray
+DT_NS = 10_000_000  # the mission's 100 Hz
+LASER_PERIOD_NS = 50_000_000  # 20 Hz
+QUICK_START = (2.9, 2.3, 150.0)  # about 2 m from T1's stance, facing away from it
+STATES = ["startup", "navigate", "approach", "hal", "adjust", "place", "retract", "done"]
+
+
+class IdealRobot:
+    """Kinematic robot with ideal tracking (see the module docstring)."""
+
+    def __init__(
+        self,
+        loaded: LoadedScenario,
+        start: tuple[float, float, float],
+        *,
+        bias_m: tuple[float, float] = (0.0, 0.0),
+        lasers_ok: Callable[[int], bool] = lambda t_ns: True,
+    ) -> None:
+        self.kin = ArmKinematics()
+        self.desc = load_description()
+        self.caster = RayCaster(build_models(loaded).as_built)
+        self.cal = loaded.true_calibration
+        self.x, self.y, self.yaw = start[0], start[1], np.deg2rad(start[2])
+        self.T_start = self.T_true()
+        self.q = np.asarray(loaded.spec.robot.arm_home_rad, dtype=float)
+        self.v = self.w = 0.0
+        self.qd = np.zeros(6)
+        self.bias = make_T(np.eye(3), (bias_m[0], bias_m[1], 0.0))
+        self.lasers_ok = lasers_ok
+        self.rng = np.random.default_rng(0)
+        self.t_ns = 0
+        self.ranges = np.full(3, np.nan)
+        self.laser_ns = -1
+        self.lower, self.upper = self.kin.lower_rad, self.kin.upper_rad
+        self.path_xy: list[tuple[float, float]] = []
+
+    def T_true(self) -> F64:
+        return planar_T(self.x, self.y, self.yaw, self.desc.base_height_m)
+
+    def contact(self) -> tuple[float, F64 | None]:
+        """Marker compression [m] and the point where the tip touches the wall (or None)."""
+        T = self.T_true() @ self.kin.fk(self.q, TOOL_TIP_FRAME)
+        back = 0.05
+        o = T[:3, 3] - back * T[:3, 2]
+        hit = self.caster.cast(o[None], T[:3, 2][None])
+        if not hit.hit[0] or hit.distance_m[0] > back:
+            return 0.0, None
+        return back - float(hit.distance_m[0]), o + float(hit.distance_m[0]) * T[:3, 2]
+
+    def _read_lasers(self) -> None:
+        T = self.T_true() @ self.kin.fk(self.q, EE_FRAME)
+        names = ("laser_0", "laser_1", "laser_2")
+        o = np.array([T[:3, :3] @ self.cal.lasers[n].origin_m + T[:3, 3] for n in names])  # type: ignore[index]
+        d = np.array([T[:3, :3] @ self.cal.lasers[n].direction for n in names])  # type: ignore[index]
+        hit = self.caster.cast(o, d)
+        r = np.where(hit.hit, hit.distance_m + self.rng.normal(0.0, 0.001, 3), np.nan)
+        self.ranges = r if self.lasers_ok(self.t_ns) else np.full(3, np.nan)
+        self.laser_ns = self.t_ns
+
+    def state(self) -> RobotState:
+        if self.t_ns - self.laser_ns >= LASER_PERIOD_NS:
+            self._read_lasers()
+        compression, _ = self.contact()
+        T_odom = np.linalg.inv(self.T_start) @ self.T_true()
+        return RobotState(
+            stamp_ns=self.t_ns,
+            wheel_position_rad=np.zeros(4),
+            wheel_velocity_rad_s=np.zeros(4),
+            arm_position_rad=self.q.copy(),
+            arm_velocity_rad_s=self.qd.copy(),
+            arm_torque_nm=np.zeros(6),
+            laser_range_m=self.ranges.copy(),
+            laser_stamp_ns=self.laser_ns,
+            tool_contact=compression >= 0.002,
+            tool_compression_m=compression,
+            T_odom_base=T_odom,
+            base_velocity_m_s=self.v,
+            base_omega_rad_s=self.w,
+            T_map_base=self.bias @ self.T_true(),
+        )
+
+    def apply(self, refs: References) -> None:
+        dt = DT_NS * 1e-9
+        self.v, self.w = refs.base_v_m_s, refs.base_omega_rad_s
+        th = self.yaw + 0.5 * self.w * dt
+        self.x += self.v * dt * np.cos(th)
+        self.y += self.v * dt * np.sin(th)
+        self.yaw += self.w * dt
+        q0 = self.q.copy()
+        if refs.arm_mode is ArmRefMode.POSITION:
+            assert refs.arm_position_rad is not None
+            self.q = np.clip(refs.arm_position_rad, self.lower, self.upper)
+        elif refs.arm_mode is ArmRefMode.VELOCITY:
+            assert refs.arm_velocity_rad_s is not None
+            self.q = np.clip(self.q + refs.arm_velocity_rad_s * dt, self.lower, self.upper)
+        self.qd = (self.q - q0) / dt
+        self.t_ns += DT_NS
+        self.path_xy.append((self.x, self.y))
+
+
+@dataclasses.dataclass
+class Run:
+    robot: IdealRobot
+    mission: ExperimentMissionRunner
+    events: list[MissionEvent]
+    placed: dict[str, F64]  # dot id -> where the tip touched the wall (truth)
+    poses: list[tuple[int, str, float, float]]  # (t_ns, phase, x, y) every update
+
+    def states(self) -> list[str]:
+        out = [str(e.data["to"]) for e in self.events if e.kind == "state"]
+        return [s for i, s in enumerate(out) if i == 0 or s != out[i - 1]]
+
+    def of(self, kind: str) -> list[MissionEvent]:
+        return [e for e in self.events if e.kind == kind]
+
+
+def run_mission(
+    mission: ExperimentMissionRunner,
+    robot: IdealRobot,
+    *,
+    max_s: float = 120.0,
+    on_update: Callable[[ExperimentMissionRunner, int], None] | None = None,
+) -> Run:
+    events: list[MissionEvent] = []
+    placed: dict[str, F64] = {}
+    poses = []
+    while not mission.finished:
+        assert robot.t_ns < max_s * 1e9, f"mission not finished after {max_s} s"
+        if on_update is not None:
+            on_update(mission, robot.t_ns)
+        refs = mission.update(robot.state())
+        new = mission.poll_events()
+        for e in new:
+            if e.kind == "dot_placed" and e.data["status"] == "placed":
+                _, point = robot.contact()
+                assert point is not None, "placed without touching the wall"
+                placed[str(e.data["dot_id"])] = point
+        events += new
+        poses.append((robot.t_ns, mission.phase.value, robot.x, robot.y))
+        robot.apply(refs)
+    return Run(robot, mission, events, placed, poses)
+
+
+@pytest.fixture(scope="module")
+def quick(quick_scenario_path: Path) -> LoadedScenario:
+    return load_scenario(quick_scenario_path)
+
+
+def _unit(
+    loaded: LoadedScenario, dots: list[str], start: tuple[float, float, float], **kw: Any
+) -> ExperimentMissionRunner:
+    mission = make_mission(unit_scenario(loaded, dot_ids=dots, start_pose=start, **kw))
+    assert isinstance(mission, ExperimentMissionRunner)
+    return mission
+
+
+def test_one_dot_hal_removes_the_localization_error(quick: LoadedScenario) -> None:
+    """Navigate, approach, HAL, adjust, place, retract: the dot lands within 2 mm of the
+    commanded point although the robot believed itself 15 mm / 10 mm off (HAL's correction
+    must be that error, not a copy of the belief)."""
+    bias = (0.015, -0.010)
+    robot = IdealRobot(quick, QUICK_START, bias_m=bias)
+    run = run_mission(_unit(quick, ["T1.0"], QUICK_START), robot)
+    assert run.states() == STATES
+    commanded = next(t for t in task_poses(quick) if t.dot_id == "T1.0").position_m
+    err = run.placed["T1.0"] - commanded
+    assert np.linalg.norm(err) < 0.002, err
+    (hal,) = run.of("hal")
+    # HAL moves the believed base by minus the injected error (in the plane)
+    assert hal.data["dx"] == pytest.approx(-bias[0], abs=0.0015)
+    assert hal.data["dy"] == pytest.approx(-bias[1], abs=0.0015)
+    (episode,) = run.of("hal_episode")
+    assert episode.data["task_id"] == "T1.0"
+    windows = episode.data["windows_ns"]
+    assert len(windows) == 6 and all(b > a for a, b in windows)
+    (report,) = run.of("dot_placed")
+    assert report.data["status"] == "placed"
+    # the believed tool pose is the commanded one (what the robot aimed at after HAL)
+    T_believed = np.asarray(report.data["T_map_tool"])
+    assert np.linalg.norm(T_believed[:3, 3] - commanded) < 0.002
+    # the dwell windows are standing still: the base did not move inside any window
+    xy = {t: (x, y) for t, _, x, y in run.poses}
+    for a, b in windows:
+        inside = [xy[t] for t in xy if a <= t < b]
+        assert np.ptp(np.asarray(inside), axis=0).max() < 1e-9
+    # every transition is an event; the result is recorded
+    (res,) = run.mission.results
+    assert res.status == "placed" and set(res.phase_s) >= {"navigate", "approach", "hal"}
+
+
+def test_without_hal_the_error_would_remain(
+    quick: LoadedScenario, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Reference for the test above: with HAL's correction dropped the dot is off by the
+    localization error (along the wall; an error into the wall would leave the marker short
+    of it: no contact)."""
+    from controller_loop.missions import manager
+
+    real = manager.solve_hal
+
+    def no_correction(T0: F64, *args: Any) -> Any:
+        res = real(T0, *args)
+        return dataclasses.replace(res, T_map_base=T0, correction_m=np.zeros(3))
+
+    monkeypatch.setattr(manager, "solve_hal", no_correction)
+    bias = (0.015, 0.0)
+    robot = IdealRobot(quick, QUICK_START, bias_m=bias)
+    run = run_mission(_unit(quick, ["T1.0"], QUICK_START), robot)
+    commanded = next(t for t in task_poses(quick) if t.dot_id == "T1.0").position_m
+    err = run.placed["T1.0"] - commanded
+    # the wall is y = 0.1: the error shows along the wall (x)
+    assert err[0] == pytest.approx(-bias[0], abs=0.002)
+    assert np.hypot(err[1], err[2]) < 0.002
+
+
+def test_pause_stops_the_robot_and_resume_continues(quick: LoadedScenario) -> None:
+    robot = IdealRobot(quick, QUICK_START)
+    mission = _unit(quick, ["T1.0"], QUICK_START, commands=[(2.0, "pause"), (4.0, "resume")])
+    run = run_mission(mission, robot)
+    states = run.states()
+    assert states[:4] == ["startup", "navigate", "paused", "navigate"]
+    assert states[-1] == "done" and "place" in states
+    paused = [(x, y) for t, ph, x, y in run.poses if ph == "paused"]
+    assert 1.9 <= len(paused) / 100 <= 2.1  # 2 s at 100 Hz
+    # the base stops at once (ideal robot) and stays stopped while paused
+    assert np.ptp(np.asarray(paused[1:]), axis=0).max() < 1e-9
+    moved = [(x, y) for t, ph, x, y in run.poses if 1.0e9 < t < 2.0e9]
+    assert np.ptp(np.asarray(moved), axis=0).max() > 0.05  # it was moving before
+    (res,) = run.mission.results
+    assert res.status == "placed"
+
+
+def test_operator_methods_pause_resume_abort(quick: LoadedScenario) -> None:
+    """pause() / resume() / abort() called while running: abort ends the mission and reports
+    the current dot failed."""
+    robot = IdealRobot(quick, QUICK_START)
+    mission = _unit(quick, ["T1.0"], QUICK_START)
+
+    def operator(m: ExperimentMissionRunner, t_ns: int) -> None:
+        if t_ns == 1_500_000_000:
+            m.pause()
+        elif t_ns == 2_000_000_000:
+            m.resume()
+        elif m.phase is Phase.HAL and m._routine is not None and m._routine.pose == 2:
+            m.abort()
+
+    run = run_mission(mission, robot, on_update=operator)
+    states = run.states()
+    assert states[:4] == ["startup", "navigate", "paused", "navigate"]
+    assert states[-2:] == ["hal", "aborted"]
+    assert mission.finished and mission.phase is Phase.ABORTED
+    (report,) = run.of("dot_placed")
+    assert report.data["status"] == "failed" and "aborted" in report.data["reason"]
+    assert run.placed == {}
+
+
+def _two_task_room(loaded: LoadedScenario, tmp_path: Path) -> LoadedScenario:
+    data = yaml.safe_load(loaded.text)
+    data["robot"]["calibration"] = str(loaded.resolve(loaded.spec.robot.calibration))
+    data["tasks"].append({"id": "T2", "location": "B", "wall": "W", "u_m": 2.5, "z_m": 1.0})
+    path = tmp_path / "two_tasks.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return load_scenario(path)
+
+
+def test_a_failed_dot_is_reported_and_the_mission_goes_on(
+    quick: LoadedScenario, tmp_path: Path
+) -> None:
+    """The lasers give no return during the first dot's routine: HAL has too few beams, the
+    dot is reported failed with the reason, the arm retracts, the base backs off and the
+    second dot is placed."""
+    loaded = _two_task_room(quick, tmp_path)
+    working = [True]
+    robot = IdealRobot(loaded, QUICK_START, lasers_ok=lambda t: working[0])
+    mission = _unit(loaded, ["T1.0", "T2.0"], QUICK_START)
+
+    def lasers(m: ExperimentMissionRunner, t_ns: int) -> None:
+        working[0] = not (0 <= m._k < len(m.goals) and m._goal_name() == "T1.0")
+
+    run = run_mission(mission, robot, max_s=150.0, on_update=lasers)
+    reports = run.of("dot_placed")
+    assert [r.data["dot_id"] for r in reports] == ["T1.0", "T2.0"]
+    assert reports[0].data["status"] == "failed"
+    assert reports[0].data["reason"].startswith("hal")
+    assert reports[1].data["status"] == "placed"
+    states = run.states()
+    i = states.index("retract")
+    assert states[i : i + 3] == ["retract", "backoff", "navigate"]
+    commanded = next(t for t in task_poses(loaded) if t.dot_id == "T2.0").position_m
+    assert np.linalg.norm(run.placed["T2.0"] - commanded) < 0.002
+
+
+def test_building_task_errors_name_the_task(quick: LoadedScenario, tmp_path: Path) -> None:
+    data = yaml.safe_load(quick.text)
+    data["robot"]["calibration"] = str(quick.resolve(quick.spec.robot.calibration))
+    data["mission"] = {"kind": "experiment"}
+
+    def load_with(task: dict[str, Any]) -> LoadedScenario:
+        d = dict(data, tasks=[task])
+        p = tmp_path / "t.yaml"
+        p.write_text(yaml.safe_dump(d))
+        return load_scenario(p)
+
+    # a point off its face
+    off = load_with({"id": "OFF", "location": "A", "wall": "S", "u_m": 9.0, "z_m": 1.0})
+    with pytest.raises(ScenarioError, match="task 'OFF'"):
+        make_mission(off)
+    # out of the arm's reach: 2.6 m above the floor
+    high = load_with({"id": "HIGH", "location": "A", "wall": "S", "u_m": 3.0, "z_m": 2.6})
+    with pytest.raises(ScenarioError, match=r"task 'HIGH'.*out of reach"):
+        make_mission(high)
+    # a face that does not exist: the schema names the task
+    with pytest.raises(ScenarioError, match="task 'NOPE'"):
+        load_with({"id": "NOPE", "location": "A", "wall": "X", "u_m": 1.0, "z_m": 1.0})
+    # a dot id that is not in the scenario
+    with pytest.raises(ScenarioError, match="unknown dot ids"):
+        ExperimentMissionRunner(quick, dot_ids=["T9.0"])
+    # a start the plant would not use
+    with pytest.raises(LoopError, match=r"robot\.start"):
+        ExperimentMissionRunner(quick, dot_ids=["T1.0"], start_pose=(1.0, 1.0, 0.0))
+
+
+def test_random_starts_are_reproducible_free_and_at_the_distance(
+    paper_scenario_path: Path,
+) -> None:
+    loaded = load_scenario(paper_scenario_path)
+    units = experiment_units(loaded)
+    assert [u.dot_id for u in units] == [t.dot_id for t in task_poses(loaded)]
+    again = experiment_units(loaded)
+    assert [u.start for u in units] == [u.start for u in again]
+    other = experiment_units(loaded, seed=1)
+    assert [u.start for u in units] != [u.start for u in other]
+    mission = ExperimentMissionRunner(loaded)
+    grid = mission.grid
+    lo, hi = ExperimentMission().start_distance_m
+    for u in units:
+        stance = mission.plans[u.dot_id].stance
+        d = np.hypot(u.start.x_m - stance[0], u.start.y_m - stance[1])
+        assert lo <= d <= hi
+        assert 0.3 < u.start.x_m < 19.7 and 0.3 < u.start.y_m < 15.7  # inside the hall
+        pose = np.array([u.start.x_m, u.start.y_m, np.deg2rad(u.start.yaw_deg)])
+        assert not footprint_collisions(grid, mission._footprint(), pose[None])[0]
+    # the whole mission drives to the same starts before its dots, then loops A, B, C
+    labels = [g.label for g in mission.goals]
+    assert labels[:2] == ["start of A.0", "approach 1"]
+    assert labels[-3:] == ["loop 1"] * 3
+    assert [g.pose for g in mission.goals[:1]] == [  # type: ignore[union-attr]
+        (units[0].start.x_m, units[0].start.y_m, np.deg2rad(units[0].start.yaw_deg))
+    ]
+    loops = [g for g in mission.goals if g.label == "loop 1"]
+    assert [g.task.dot_id for g in loops] == ["A.4", "B.4", "C.4"]  # type: ignore[union-attr]
+    assert all(g.allow_obstacles for g in loops)
+    # the helper for process pools draws with the caller's generator
+    starts = random_start_poses(loaded, task_poses(loaded)[:3], np.random.default_rng(5))
+    assert len(starts) == 3 and starts == random_start_poses(
+        loaded, task_poses(loaded)[:3], np.random.default_rng(5)
+    )
+
+
+def test_unit_scenario_sets_the_start_and_the_mission(quick: LoadedScenario) -> None:
+    u = unit_scenario(quick, dot_ids=["T1.0"], start_pose=QUICK_START, loop=False)
+    assert (
+        u.spec.robot.start.x_m,
+        u.spec.robot.start.y_m,
+        u.spec.robot.start.yaw_deg,
+    ) == QUICK_START
+    assert isinstance(u.spec.mission, ExperimentUnitMission)
+    m = make_mission(u)
+    assert isinstance(m, ExperimentMissionRunner)
+    assert [g.task.dot_id for g in m.goals] == ["T1.0"]  # type: ignore[union-attr]
+    assert np.allclose(m.T_start[:2, 3], QUICK_START[:2])
+    loop = make_mission(unit_scenario(quick, loop=True))
+    assert [g.allow_obstacles for g in loop.goals] == [True]  # type: ignore[attr-defined]
+    with pytest.raises(LoopError):
+        unit_scenario(quick)
