@@ -153,6 +153,7 @@ class MissionOutput(NamedTuple):
     stamp_ns: int
     references: References
     events: list[MissionEvent]
+    finished: bool = False  # the mission was finished after this update
 
 
 class _Throttle:
@@ -665,7 +666,8 @@ class MissionLink:
         if state is None or c is None or not c.ready:
             return None
         refs = self.mission.update(state)
-        return MissionOutput(state.stamp_ns, refs, self.mission.poll_events())
+        events = self.mission.poll_events()
+        return MissionOutput(state.stamp_ns, refs, events, bool(self.mission.finished))
 
     def poll(self, controller: Controller, now_ns: int) -> None:
         out = self.task.latest()
@@ -679,4 +681,5 @@ class MissionLink:
 
     @property
     def finished(self) -> bool:
-        return bool(self.mission.finished)
+        """The mission is finished and its last output (final events) reached the tick."""
+        return self._seen is not None and self._seen.finished

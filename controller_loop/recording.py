@@ -172,10 +172,16 @@ class Recorder:
 
     # ------------------------------------------------------------------ mission events
     def task_status(
-        self, stamp_ns: int, dot_id: str, status: str, reason: str, T_map_tool: F64
+        self,
+        stamp_ns: int,
+        dot_id: str,
+        status: str,
+        reason: str,
+        T_map_tool: F64,
+        head: str = "",
     ) -> None:
         """/tasks/status: what the robot reports about one dot (its believed tool pose)."""
-        msg = m.task_status_msg(stamp_ns, dot_id, status, reason, T_map_tool)
+        msg = m.task_status_msg(stamp_ns, dot_id, status, reason, T_map_tool, head)
         self.writer.write(topics.TASK_STATUS, msg, stamp_ns)
 
     def hal_episode(

@@ -235,7 +235,8 @@ class _RunRecorder:
                     placed = [float(v) for v in meas.point_m]
                 T = np.asarray(data.get("T_map_tool", np.eye(4)), dtype=float)
                 dot_id = str(data["dot_id"])
-                self.rec.task_status(stamp, dot_id, status, str(data.get("reason", "")), T)
+                head = str(data.get("head", ""))
+                self.rec.task_status(stamp, dot_id, status, str(data.get("reason", "")), T, head)
                 task = self._tasks.get(dot_id)
                 self.placements.append(
                     {
@@ -247,6 +248,7 @@ class _RunRecorder:
                         "placed_xyz": placed,
                         "status": status,
                         "reason": str(data.get("reason", "")),
+                        "head": head,
                         "stamp_s": stamp * 1e-9,
                     }
                 )

@@ -26,7 +26,10 @@ Options of :class:`ExperimentMissionRunner` (``make_mission(loaded, **options)``
   (random starts; default the scenario seed);
 - ``hal_routine``: ``'paper'`` (the task's head roll, 6 poses) or ``'planned'``;
 - ``commands``: scripted operator commands, ``[(at_s, 'pause' | 'resume' | 'abort'), ...]``;
-- ``config``: a :class:`ManagerConfig` or a dict of its fields to override.
+- ``config``: a :class:`ManagerConfig` or a dict of its fields to override;
+- ``heads``: a paired experiment, ``{name: calibration YAML or SensorHeadCalibration}``: each
+  dot's HAL readings are solved once per head and one dot is placed per head from the same
+  approach, reported with the head's name (``/tasks/status`` field ``head``).
 
 Building-task errors — a task on a face that does not exist or off its face
 (:func:`waco_tools.tasks.task_poses`), a dot out of the arm's reach from any stance, a stance
@@ -41,6 +44,7 @@ import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
@@ -66,7 +70,7 @@ from waco_tools.errors import RobotError, ScenarioError
 from waco_tools.robot.description import READY_POSTURE_RAD, load_description
 from waco_tools.robot.kinematics import ArmKinematics
 from waco_tools.scenario.loader import LoadedScenario
-from waco_tools.scenario.schema import ExperimentMission, PlanarPose
+from waco_tools.scenario.schema import ExperimentMission, PlanarPose, SensorHeadCalibration
 from waco_tools.tasks import TaskPose, task_poses
 
 log = logging.getLogger(__name__)
@@ -89,6 +93,8 @@ class ExperimentUnitMission(ExperimentMission):
     loop: bool = False
     hal_routine: Literal["paper", "planned"] = "paper"
     commands: list[tuple[float, Literal["pause", "resume", "abort"]]] = Field(default_factory=list)
+    # a paired experiment: head calibration name -> calibration YAML; one dot per head
+    heads: dict[str, str] = Field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -203,7 +209,13 @@ class _StartSampler:
     def __init__(
         self, loaded: LoadedScenario, site: Site, cfg: ManagerConfig, kin: ArmKinematics
     ) -> None:
-        self.grid = site.occupancy(cfg.occupancy)
+        # the operator puts the robot down where it physically fits: starts are drawn in the
+        # as-built world (unmodeled objects included), not in the robot's as-planned map
+        from waco_tools.model.build import build_models
+
+        self.grid = OccupancyGrid.from_model(
+            build_models(loaded).as_built, cfg.occupancy, floor_z_m=site.floor_z_m
+        )
         self.footprint = carry_footprint(kin, READY_POSTURE_RAD, cfg.footprint_margin_m)
         desc = load_description()
         half = max(desc.footprint_m[3], -desc.footprint_m[1]) + cfg.footprint_margin_m
@@ -306,11 +318,14 @@ def unit_scenario(
     loop: bool = False,
     hal_routine: Literal["paper", "planned"] = "paper",
     commands: Sequence[tuple[float, str]] = (),
+    heads: Mapping[str, str | Path] | None = None,
 ) -> LoadedScenario:
     """The scenario of one unit, to run with ``simulate(unit_loaded, out)``: mission
     ``experiment`` on ``dot_ids`` (or ``unit.dot_id``) only and/or, with ``loop``, the loops;
     the robot (plant, log metadata, localization's first guess) starting at ``start_pose``
-    (or ``unit.start``; default the scenario's ``robot.start``)."""
+    (or ``unit.start``; default the scenario's ``robot.start``). ``heads`` (name ->
+    calibration YAML) makes it a paired experiment: one dot per head from the same approach
+    (see :class:`~controller_loop.missions.manager.Manager`)."""
     if unit is not None:
         dot_ids = [unit.dot_id] if dot_ids is None else dot_ids
         start_pose = unit.start if start_pose is None else start_pose
@@ -324,6 +339,7 @@ def unit_scenario(
         loop=loop,
         hal_routine=hal_routine,
         commands=[(float(t), c) for t, c in commands],  # type: ignore[misc]
+        heads={str(k): str(v) for k, v in (heads or {}).items()},
     )  # fmt: skip
     if not mission.dot_ids and not loop:
         raise LoopError("unit_scenario: give dot_ids (or a unit) and/or loop=True")
@@ -368,6 +384,7 @@ class ExperimentMissionRunner(Manager):
         hal_routine: str | None = None,
         commands: Sequence[Command | tuple[float, str]] | None = None,
         config: ManagerConfig | Mapping[str, Any] | None = None,
+        heads: Mapping[str, str | Path | SensorHeadCalibration] | None = None,
     ) -> None:
         where = str(loaded.path)
         spec = _experiment_spec(loaded)
@@ -377,6 +394,7 @@ class ExperimentMissionRunner(Manager):
             loop = spec.loop if loop is None else loop
             hal_routine = hal_routine or spec.hal_routine
             commands = list(spec.commands) if commands is None else commands
+            heads = dict(spec.heads) if heads is None else heads
         hal_routine = hal_routine or "paper"
         commands = commands or ()
         if isinstance(config, ManagerConfig):
@@ -454,11 +472,25 @@ class ExperimentMissionRunner(Manager):
             commands=_commands(commands),
             kinematics=kin,
             plans=plans,
+            heads=_load_heads(heads or {}, where),
         )
 
     def report(self) -> dict[str, Any]:
         """Results and in-loop timings (wall clock) for the simulation summary."""
         return mission_report(self)
+
+
+def _load_heads(
+    heads: Mapping[str, str | Path | SensorHeadCalibration], where: str
+) -> list[tuple[str, SensorHeadCalibration]]:
+    from waco_tools.scenario.loader import load_calibration
+
+    out = []
+    for name, cal in heads.items():
+        if not isinstance(cal, SensorHeadCalibration):
+            cal = load_calibration(Path(cal))  # errors name the file
+        out.append((str(name), cal))
+    return out
 
 
 def _pose_goal(p: PlanarPose, label: str) -> PoseGoal:

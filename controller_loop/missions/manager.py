@@ -59,7 +59,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
-from controller_loop.errors import PlanningError
+from controller_loop.errors import LoopError, PlanningError
 from controller_loop.mission import ArmRefMode, MissionEvent, References, RobotState
 from controller_loop.missions.site import Site
 from controller_loop.planning.interpolation import (
@@ -79,7 +79,7 @@ from waco_tools.errors import HalError, RobotError
 from waco_tools.geometry import inv_T, yaw_of
 from waco_tools.hal.planning import HalPlanConfig, hal_stance, plan_hal
 from waco_tools.hal.replay import hal_result_dict
-from waco_tools.hal.solver import HalConfig, HalPose, solve_hal
+from waco_tools.hal.solver import HalConfig, HalPose, HalResult, solve_hal
 from waco_tools.robot.description import (
     EE_FRAME,
     READY_POSTURE_RAD,
@@ -255,6 +255,7 @@ class DotResult:
     hal: dict[str, Any] | None = None
     phase_s: dict[str, float] = field(default_factory=dict)
     label: str = ""
+    head: str = ""  # the head calibration the placement used (paired experiments)
 
 
 def _Tz(d_m: float) -> F64:
@@ -363,6 +364,12 @@ class Manager:
     ``site``: the as-planned model (HAL ray casts, occupancy); ``calibration``: the believed
     laser extrinsics; ``T_map_base_start``: the operator's start, used as the base belief
     (with wheel odometry) until localization has a fix or if it never gets one.
+
+    ``heads`` (optional, a paired experiment): named sensor-head calibrations. The HAL
+    readings of each dot are then solved once per head, and one dot is placed per head from
+    the same approach (adjust -> place -> retract, repeated; the order alternates with the
+    dot's index so that neither head always goes first). Each placement is reported with its
+    head's name. ``calibration`` still plans the HAL poses and decides whether HAL succeeded.
     """
 
     def __init__(
@@ -376,8 +383,16 @@ class Manager:
         commands: Sequence[Command] = (),
         kinematics: ArmKinematics | None = None,
         plans: dict[str, DotPlan] | None = None,
+        heads: Sequence[tuple[str, SensorHeadCalibration]] = (),
     ) -> None:
         self.cfg = cfg = config or ManagerConfig()
+        names = [n for n, _ in heads]
+        if len(set(names)) != len(names) or any(not n for n in names):
+            raise LoopError(
+                f"manager: head calibration names must be unique and non-empty: {names}"
+            )
+        self.heads: list[tuple[str, SensorHeadCalibration]] = list(heads) or [("", calibration)]
+        self._head = 0  # index into the current dot's head order
         self.rate_hz = cfg.rate_hz
         self.site = site
         self.calibration = calibration
@@ -640,11 +655,13 @@ class Manager:
         reason: str,
         T_map_tool: F64,
         hal: dict[str, Any] | None,
+        *,
+        head: str = "",
     ) -> None:
         dot = goal.task
         res = DotResult(
             dot.dot_id, dot.location, status, reason, self._t_ns, np.asarray(T_map_tool),
-            hal, dict(self._phase_s), goal.label,
+            hal, dict(self._phase_s), goal.label, head,
         )  # fmt: skip
         self.results.append(res)
         self._reported = True
@@ -653,6 +670,7 @@ class Manager:
             "status": status,
             "reason": reason,
             "T_map_tool": np.asarray(T_map_tool).tolist(),
+            "head": head,
         }
         self._events.append(MissionEvent(self._t_ns, "dot_placed", data))
 
@@ -662,7 +680,8 @@ class Manager:
             return
         if isinstance(goal, DotGoal):
             log.warning("dot %s failed: %s", goal.task.dot_id, reason)
-            self._report(goal, "failed", reason, np.asarray(goal.task.T_map_tool), None)
+            head = self._head_result()[0]
+            self._report(goal, "failed", reason, np.asarray(goal.task.T_map_tool), None, head=head)
         else:
             log.warning("pose goal %s failed: %s", goal.label, reason)
 
@@ -992,6 +1011,8 @@ class Manager:
         if corr > self.cfg.max_hal_correction_m:
             raise _GoalFailedError(f"hal: correction {corr * 1e3:.0f} mm is implausibly large")
         hal.T_corrected = np.asarray(result.T_map_base, dtype=float)
+        hal.heads = self._solve_heads(plan, result)
+        self._head = 0
         self._goto(
             Phase.ADJUST,
             f"{plan.task.dot_id}: HAL correction {corr * 1e3:.1f} mm "
@@ -1000,11 +1021,47 @@ class Manager:
         self._hal_done = hal
         return self._adjust(state)
 
+    def _solve_heads(
+        self, plan: DotPlan, primary: HalResult
+    ) -> list[tuple[str, F64, dict[str, Any]]]:
+        """(name, corrected T_map_base, summary) per head, in this dot's placing order."""
+        hal = self._routine
+        assert hal is not None and hal.result is not None
+        if len(self.heads) == 1:
+            return [(self.heads[0][0], np.asarray(primary.T_map_base, dtype=float), hal.result)]
+        out = []
+        for name, cal in self.heads:
+            t0 = time.perf_counter()
+            try:
+                res = solve_hal(hal.T_init, hal.poses, cal, self.site.caster, self.cfg.hal)
+            except HalError as err:
+                raise _GoalFailedError(f"hal ({name}): {err}") from err
+            finally:
+                self.timings["hal_solve_s"].append(time.perf_counter() - t0)
+            if not res.ok:
+                raise _GoalFailedError(f"hal ({name}) {res.status.value}: {res.message}")
+            summary = hal_result_dict(plan.task.dot_id, self._t_ns, hal.T_init, res, len(hal.poses))
+            summary["head"] = name
+            self._events.append(MissionEvent(self._t_ns, "hal", summary))
+            out.append((name, np.asarray(res.T_map_base, dtype=float), summary))
+        return out if plan.task.index % 2 == 0 else out[::-1]
+
     # ------------------------------------------------------------------ adjust, place
     def _T_base_corrected(self) -> F64:
         hal = self._hal_done
         assert hal is not None and hal.T_corrected is not None
+        if hal.heads:
+            return hal.heads[self._head][1]
         return hal.T_corrected
+
+    def _head_result(self) -> tuple[str, dict[str, Any] | None]:
+        hal = self._hal_done
+        if hal is None:
+            return "", None
+        if hal.heads:
+            name, _, summary = hal.heads[self._head]
+            return name, summary
+        return "", hal.result
 
     def _adjust(self, state: RobotState) -> References:
         plan = self._plan()
@@ -1036,10 +1093,10 @@ class Manager:
                 return self._hold(state)
             q = np.asarray(state.arm_position_rad, dtype=float)
             T_tip = T_base @ self.kin.fk(q, TOOL_TIP_FRAME) @ _Tz(-state.tool_compression_m)
-            hal = self._hal_done
+            head, summary = self._head_result()
             self._report(
                 self.goals[self._k],  # type: ignore[arg-type]
-                "placed", "", T_tip, None if hal is None else hal.result,
+                "placed", "", T_tip, summary, head=head,
             )  # fmt: skip
             self._at_wall = True
             self._goto(Phase.RETRACT, f"{plan.task.dot_id}: dot placed")
@@ -1088,6 +1145,11 @@ class Manager:
         refs = self._move.refs(self._t_ns)
         if self._move.done(self._t_ns):
             self._at_wall = True
+            if hal is not None and self._reported and self._head + 1 < len(hal.heads):
+                self._head += 1  # the same dot again with the next head's correction
+                self._reported = False
+                self._goto(Phase.ADJUST, f"{plan.task.dot_id}: head {hal.heads[self._head][0]}")
+                return refs
             self._next_goal(state, f"{plan.task.dot_id} retracted")
         return refs
 
@@ -1120,6 +1182,8 @@ class _HalRoutine:
     windows: list[tuple[int, int]] = field(default_factory=list)
     result: dict[str, Any] | None = None
     T_corrected: F64 | None = None
+    # per head: (name, corrected T_map_base, HAL summary), in the placing order
+    heads: list[tuple[str, F64, dict[str, Any]]] = field(default_factory=list)
 
 
 __all__ = [

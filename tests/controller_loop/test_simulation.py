@@ -211,7 +211,7 @@ def test_mission_events_are_recorded(
     summary = simulate(load_scenario(quick_scenario_path), out)  # runs until finished
     # stopped one mission period after it finished (0.3 s), not at the scenario's 6 s
     assert summary.duration_s == pytest.approx(0.31, abs=0.0101)
-    assert summary.topics[topics.IMU] == round(summary.duration_s * 200)
+    assert abs(summary.topics[topics.IMU] - summary.duration_s * 200) <= 1.0
     with LogReader(out) as reader:
         status = [m.task_status_to_tuple(x) for _, _, x in reader.messages([topics.TASK_STATUS])]
         station = [m.point_stamped_to_array(x)

@@ -69,8 +69,13 @@ class CalibrationConfig(BaseModel):
     outlier_sigma: float = Field(default=5.0, gt=0.0)
     zero_point: Literal["origin", "range_offset"] = "origin"
     estimate_range_scale: bool = True
-    # the scale is estimated only for lasers whose window ranges span at least this much
+    # the scale is estimated only for lasers whose window ranges span at least this much ...
     min_range_span_m: float = Field(default=0.5, gt=0.0)
+    # ... and whose estimated scale is this certain; a looser scale is fixed to the prior and
+    # the problem re-solved: extrapolated to a HAL reference 10 m away a scale sigma of 1e-4
+    # is already 1 mm (a corner routine's ranges span ~1 m: sigma ~3e-4 there)
+    max_range_scale_sigma: float = Field(default=1e-4, gt=0.0)
+    fixed_range_scale: tuple[str, ...] = ()  # lasers whose scale is never estimated
     estimate_joint_offsets: bool = False  # arm encoder offsets of joints 2-5
     # creep of the standing base over the routine (tyres, soft contacts), planar (x, y, yaw
     # in the map frame): 'linear' = a constant rate; 'piecewise' = offsets at knots every
@@ -593,7 +598,8 @@ def solve_extrinsics(
         raise CalibrationError("initial base pose must be a finite 4x4 transform")
     if cfg.estimate_joint_offsets and kinematics is None:
         raise CalibrationError("estimating joint offsets needs the arm kinematics")
-    rejected = list(rejected or [])
+    rejected_in = list(rejected or [])
+    rejected = list(rejected_in)
     n_windows = (
         n_windows if n_windows is not None else (max((s.window for s in samples), default=-1) + 1)
     )
@@ -612,8 +618,12 @@ def solve_extrinsics(
                 f"{name}: only {len(z)} windows with a return (need {cfg.min_beams_per_laser})"
             )
         span = float(z.max() - z.min())
-        estimate_scale[i] = cfg.estimate_range_scale and span >= cfg.min_range_span_m
-        if cfg.estimate_range_scale and not estimate_scale[i]:
+        estimate_scale[i] = (
+            cfg.estimate_range_scale
+            and span >= cfg.min_range_span_m
+            and name not in cfg.fixed_range_scale
+        )
+        if cfg.estimate_range_scale and span < cfg.min_range_span_m:
             log.info("%s: ranges span %.2f m only; range scale fixed", name, span)
     prob = _Problem(samples, T0, initial, caster, cfg, estimate_scale, kinematics)
     lay = prob.layout
@@ -734,6 +744,21 @@ def solve_extrinsics(
                 beams=int(np.sum(used & (prob.i_idx == i))),
             )
         )
+    loose = tuple(
+        e.name
+        for e in lasers
+        if e.sigma_range_scale is not None and e.sigma_range_scale > cfg.max_range_scale_sigma
+    )
+    if loose:
+        log.info(
+            "range scale of %s not certain enough (sigma > %.1e): fixed, re-solving",
+            ", ".join(loose), cfg.max_range_scale_sigma,
+        )  # fmt: skip
+        return solve_extrinsics(
+            samples, T_map_base_init, initial, caster,
+            cfg.model_copy(update={"fixed_range_scale": cfg.fixed_range_scale + loose}),
+            kinematics=kinematics, rejected=list(rejected_in), n_windows=n_windows,
+        )  # fmt: skip
     calibration = SensorHeadCalibration(
         robot=initial.robot,
         source=f"waco calibrate: {len(samples)} windows, {int(used.sum())} beams",

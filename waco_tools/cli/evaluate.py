@@ -45,6 +45,11 @@ import click
     show_default=True,
     help="Trajectory alignment before APE (evo's -a / -as).",
 )
+@click.option(
+    "--head",
+    default=None,
+    help="Paired experiments (one dot per head calibration): score this head's placements.",
+)
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
 def evaluate(
     run_log: Path,
@@ -54,6 +59,7 @@ def evaluate(
     tolerance_mm: float,
     max_time_diff_ms: float,
     align: str,
+    head: str | None,
     no_figures: bool,
 ) -> None:
     """Score RUN_LOG (a simulated or recorded run) and replay RESULTS against ground truth."""
@@ -64,7 +70,7 @@ def evaluate(
     from waco_tools.evaluation.report import TABLE_I_MD, build_report, summary_dict, write_report
     from waco_tools.evaluation.trajectory import Alignment, evaluate_trajectory
 
-    run = read_run(run_log)
+    run = read_run(run_log, head=head)
     placements = (
         evaluate_placements(run.placements, tolerance_m=tolerance_mm * 1e-3)
         if run.placements
@@ -91,6 +97,8 @@ def evaluate(
     written = write_report(report, out_dir)
     summary = dict(summary_dict(placements, trajectory))
     summary["failed_dots"] = [{"dot": d, "reason": r} for d, r in run.failed]
+    if head is not None:
+        summary["head"] = head
     if json_path is not None:
         write_json_atomic(json_path, summary)
     if placements is not None:

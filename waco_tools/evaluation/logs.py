@@ -36,6 +36,7 @@ class RunData:
     failed: tuple[tuple[str, str], ...]  # (dot_id, reason) of dots not placed
     ground_truth: Trajectory | None
     metadata: dict[str, str] = field(default_factory=dict)
+    heads: tuple[str, ...] = ()  # head calibrations of a paired experiment (sorted)
 
 
 def _face_axes(T_map_tool: F64) -> tuple[F64, F64]:
@@ -56,8 +57,14 @@ def _trajectory(stamps: list[int], poses: list[F64], name: str) -> Trajectory | 
     )
 
 
-def read_run(path: str | Path) -> RunData:
-    """Placements (commanded vs total station) and the ground-truth trajectory of a run."""
+def read_run(path: str | Path, head: str | None = None) -> RunData:
+    """Placements (commanded vs total station) and the ground-truth trajectory of a run.
+
+    A paired experiment places each dot once per head calibration (``/tasks/status`` field
+    ``head``): pick one with ``head``. Without it such a log is an error (the placements of
+    different heads must not be mixed in one table); failures reported before the heads were
+    told apart (empty ``head``) count for every head.
+    """
     path = Path(path)
     tasks: dict[str, Any] = {}
     status: dict[int, Any] = {}
@@ -87,11 +94,25 @@ def read_run(path: str | Path) -> RunData:
     placements: list[Placement] = []
     failed: list[tuple[str, str]] = []
     repeats: dict[str, int] = defaultdict(int)
+    heads = tuple(sorted({str(x.head) for x in status.values()} - {""}))
+    if head is None and len(heads) > 1:
+        raise EvaluationError(
+            f"{path}: {topics.TASK_STATUS} holds the placements of several head calibrations "
+            f"{list(heads)}: choose one (waco evaluate --head NAME)"
+        )
+    if head is not None and heads and head not in heads:
+        raise EvaluationError(
+            f"{path}: no placements with head calibration {head!r} (the log has {list(heads)})"
+        )
     for stamp_ns in sorted(status):
         msg = status[stamp_ns]
         dot_id = str(msg.dot_id)
         if dot_id not in tasks:
             raise EvaluationError(f"{path}: {topics.TASK_STATUS} names unknown dot {dot_id!r}")
+        # a failure before the heads were told apart (empty head) counts for every head
+        early_failure = msg.status != "placed" and str(msg.head) == ""
+        if head is not None and str(msg.head) != head and not early_failure:
+            continue
         if msg.status != "placed":
             failed.append((dot_id, str(msg.reason) or str(msg.status)))
             continue
@@ -122,6 +143,7 @@ def read_run(path: str | Path) -> RunData:
         failed=tuple(failed),
         ground_truth=_trajectory(gt_stamps, gt_poses, "ground truth"),
         metadata=metadata,
+        heads=heads,
     )
 
 

@@ -665,10 +665,16 @@ TASK_STATUSES = ("placed", "failed", "skipped")
 
 
 def task_status_msg(
-    stamp_ns: int, dot_id: str, status: str, reason: str, T_map_tool: ArrayLike
+    stamp_ns: int,
+    dot_id: str,
+    status: str,
+    reason: str,
+    T_map_tool: ArrayLike,
+    head: str = "",
 ) -> Any:
     """waco_msgs/TaskStatus: outcome of one dot; ``T_map_tool`` is where the robot believes
-    the tool tip was [map] (header frame ``map``)."""
+    the tool tip was [map] (header frame ``map``); ``head``: the head calibration of a
+    paired experiment (empty otherwise)."""
     if status not in TASK_STATUSES:
         raise ValueError(f"task status must be one of {TASK_STATUSES}, not {status!r}")
     cls = get_typestore().types["waco_msgs/msg/TaskStatus"]
@@ -678,6 +684,7 @@ def task_status_msg(
         status=str(status),
         reason=str(reason),
         tool_pose=T_to_pose(T_map_tool),
+        head=str(head),
     )
 
 
@@ -687,6 +694,7 @@ class TaskStatusTuple(NamedTuple):
     status: str
     reason: str
     T_map_tool: F64
+    head: str = ""
 
 
 def task_status_to_tuple(msg: Any) -> TaskStatusTuple:
@@ -696,6 +704,7 @@ def task_status_to_tuple(msg: Any) -> TaskStatusTuple:
         str(msg.status),
         str(msg.reason),
         pose_to_T(msg.tool_pose),
+        str(msg.head),
     )
 
 

@@ -416,3 +416,52 @@ def test_unit_scenario_sets_the_start_and_the_mission(quick: LoadedScenario) -> 
     assert [g.allow_obstacles for g in loop.goals] == [True]  # type: ignore[attr-defined]
     with pytest.raises(LoopError):
         unit_scenario(quick)
+
+
+def test_paired_heads_place_one_dot_per_head_from_one_approach(quick: LoadedScenario) -> None:
+    """A paired experiment: the true head and a head whose lateral laser (laser_2, along
+    flange -y) is believed 5 mm further back along its beam solve the same HAL readings; one
+    dot per head, each reported with its name. The true head's dot lands on the target; the
+    wrong head's is 5 mm off along the wall (the range it explains is 5 mm longer)."""
+    from waco_tools.scenario.loader import apply_laser_error
+    from waco_tools.scenario.schema import LaserError
+
+    true = quick.true_calibration
+    err = LaserError(origin_offset_m=(0.0, 0.005, 0.0))
+    wrong_l2 = apply_laser_error(true.lasers["laser_2"], err)  # type: ignore[index]
+    wrong = true.model_copy(update={"lasers": {**true.lasers, "laser_2": wrong_l2}})
+    robot = IdealRobot(quick, QUICK_START, bias_m=(0.01, 0.0))
+    mission = make_mission(
+        unit_scenario(quick, dot_ids=["T1.0"], start_pose=QUICK_START),
+        heads={"true": true, "wrong": wrong},
+    )
+    assert isinstance(mission, ExperimentMissionRunner)
+    placed: list[tuple[str, F64]] = []
+
+    def on_update(m: ExperimentMissionRunner, t_ns: int) -> None:
+        for r in m.results[len(placed) :]:
+            _, point = robot.contact()
+            assert point is not None
+            placed.append((r.head, point))
+
+    run = run_mission(mission, robot, on_update=on_update)
+    reports = run.of("dot_placed")
+    assert [r.data["head"] for r in reports] == ["true", "wrong"]  # even index: given order
+    assert all(r.data["status"] == "placed" for r in reports)
+    assert len(run.of("hal_episode")) == 1  # one approach, one HAL routine
+    assert [s for s in run.states() if s in ("adjust", "place", "retract")] == [
+        "adjust", "place", "retract", "adjust", "place", "retract",
+    ]  # fmt: skip
+    commanded = next(t for t in task_poses(quick) if t.dot_id == "T1.0").position_m
+    errs = {head: point - commanded for head, point in placed}
+    assert np.linalg.norm(errs["true"]) < 0.002, errs
+    shift = errs["wrong"] - errs["true"]
+    assert np.linalg.norm(shift) == pytest.approx(0.005, abs=0.001), errs
+    heads = {e.data.get("head") for e in run.of("hal")}
+    assert heads >= {"true", "wrong"}
+
+
+def test_head_names_must_be_unique_and_named(quick: LoadedScenario) -> None:
+    loaded = unit_scenario(quick, dot_ids=["T1.0"], start_pose=QUICK_START)
+    with pytest.raises(LoopError, match="head calibration names"):
+        make_mission(loaded, heads={"": quick.calibration})

@@ -24,7 +24,10 @@ def _status(stamp_ns: int, dot_id: str, status: str, T: np.ndarray) -> object:
     cls = get_typestore().types["waco_msgs/msg/TaskStatus"]
     reason = "" if status == "placed" else "unreachable"
     header = m.make_header(stamp_ns, "map")
-    return cls(header=header, dot_id=dot_id, status=status, reason=reason, tool_pose=m.T_to_pose(T))
+    return cls(
+        header=header, dot_id=dot_id, status=status, reason=reason, tool_pose=m.T_to_pose(T),
+        head="",
+    )  # fmt: skip
 
 
 def write_run(path: Path, shift_m: np.ndarray) -> None:

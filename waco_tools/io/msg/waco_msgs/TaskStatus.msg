@@ -8,3 +8,6 @@ string status
 string reason
 # where the robot believes the tool tip was when the dot was placed [map]
 geometry_msgs/Pose tool_pose
+# the sensor-head calibration whose HAL correction placed this dot, when a paired experiment
+# places the same dot once per calibration (e.g. 'uncalibrated', 'calibrated'); else empty
+string head

@@ -1,0 +1,319 @@
+"""The paper's experiment end to end: calibrate, simulate, replay, evaluate — twice.
+
+1. Calibration: the robot stands in a room corner of the site and runs the calibration
+   routine (``--mission calibration``); ``waco calibrate``'s solver estimates the laser
+   extrinsics. The A -> B -> C loop (the obstacle dropped on the path, replanning from LiDAR
+   map updates) is simulated beside it, on the other worker.
+2. Every dot of every location's 3x3 pattern is one experiment: the robot starts from a random
+   pose several metres away, localizes, navigates, approaches with whole-body MPC and runs the
+   HAL routine. Its readings are solved once per sensor-head calibration and one dot is placed
+   per head from the same approach (a paired experiment: see
+   :class:`~controller_loop.missions.manager.Manager`): the *uncalibrated* head (the nominal
+   calibration file, which differs from the simulated head by the scenario's
+   ``true_laser_errors``, the error the paper suspects) and the *calibrated* head (step 1's
+   file). Pairing halves the simulated time against two separate runs and removes the random
+   start from the comparison. Experiments are independent simulations in a process pool.
+3. The loop's log is replayed through localization (APE against ground truth) and every
+   placement is scored per head (Table I beside the paper's values, figures, report).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures
+import dataclasses
+import logging
+import multiprocessing
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from waco_tools.cli.common import write_json_atomic
+from waco_tools.errors import WacoError
+
+log = logging.getLogger(__name__)
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_SITE = ROOT / "datasets" / "scenarios" / "paper_site.yaml"
+PAPER_SITE_MODEL = ROOT / "datasets" / "models" / "paper_site_as_planned.obj"
+
+Mode = Literal["quick", "default", "full"]
+
+# where the robot stands for the calibration routine: facing the south-west corner of the hall,
+# where the floor, the walls S and W and the stub RA give non-parallel modeled planes
+CALIBRATION_STANCE = (1.0, 1.5, -150.0)
+CALIBRATION_POSES = {"quick": 16, "default": 24, "full": 40}
+LOOPS = {"quick": 0, "default": 1, "full": 3}  # A -> B -> C cycles
+NOMINAL_CALIBRATION = ROOT / "calibration" / "nominal.yaml"
+HEADS = ("uncalibrated", "calibrated")
+
+
+@dataclass(frozen=True)
+class Unit:
+    """One simulation of the demo: one dot (a paired experiment over ``heads``) or a loop."""
+
+    name: str
+    seed: int
+    heads: tuple[tuple[str, str], ...] = ()  # (name, calibration YAML)
+    calibration: str = str(NOMINAL_CALIBRATION)  # the robot's own (HAL poses, loop HAL)
+    dot_ids: tuple[str, ...] = ()
+    start_pose: tuple[float, float, float] | None = None  # x, y, yaw_deg
+    loops: int = 0
+
+
+def _override_scenario(loaded: Any, **robot_updates: Any) -> Any:
+    from waco_tools.scenario.schema import PlanarPose
+
+    updates = dict(robot_updates)
+    if "start" in updates:
+        x, y, yaw = updates["start"]
+        updates["start"] = PlanarPose(x_m=x, y_m=y, yaw_deg=yaw)
+    robot = loaded.spec.robot.model_copy(update=updates)
+    return dataclasses.replace(loaded, spec=loaded.spec.model_copy(update={"robot": robot}))
+
+
+def run_calibration(out_dir: Path, mode: Mode, scenario: Path = PAPER_SITE) -> dict[str, Any]:
+    """Simulate the calibration routine at the corner stance and estimate the extrinsics."""
+    from controller_loop.simulation import simulate
+    from waco_tools.calibration.workflow import calibrate_log
+    from waco_tools.io.log import LogReader, SensorLog
+    from waco_tools.model.io import load_model
+    from waco_tools.scenario.loader import load_scenario, save_calibration
+    from waco_tools.scenario.schema import CalibrationMission
+
+    loaded = _override_scenario(load_scenario(scenario), start=CALIBRATION_STANCE)
+    spec = loaded.spec.model_copy(
+        update={"mission": CalibrationMission(poses=CALIBRATION_POSES[mode])}
+    )
+    loaded = dataclasses.replace(loaded, spec=spec)
+    log_path = out_dir / "calibration_run.mcap"
+    t0 = time.perf_counter()
+    sim = simulate(loaded, log_path, overwrite=True)
+    with LogReader(log_path) as reader:
+        result = calibrate_log(SensorLog(reader), load_model(PAPER_SITE_MODEL), loaded.calibration)
+    cal_path = out_dir / "calibration" / "paper_site.yaml"
+    save_calibration(result.calibration, cal_path)
+    errors = calibration_errors_deg(loaded.true_calibration, result.calibration)
+    nominal = calibration_errors_deg(loaded.true_calibration, loaded.calibration)
+    return {
+        "log": str(log_path),
+        "calibration": str(cal_path),
+        "simulated_s": sim.duration_s,
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "poses": CALIBRATION_POSES[mode],
+        "residual_rms_mm": 1e3 * result.residual_rms_m,
+        "condition_number": result.condition_number,
+        "direction_error_deg": {"nominal": nominal, "calibrated": errors},
+    }
+
+
+def calibration_errors_deg(true: Any, believed: Any) -> dict[str, float]:
+    """Angle between each laser's believed and true beam direction [deg]."""
+    out = {}
+    for name, t in true.lasers.items():
+        c = float(np.clip(np.dot(t.direction, believed.lasers[name].direction), -1.0, 1.0))
+        out[name] = float(np.degrees(np.arccos(c)))
+    return out
+
+
+def _simulate_unit(unit: Unit, scenario: str, out_dir: str) -> dict[str, Any]:
+    """Worker: simulate one unit; returns its log path and timing (runs in a pool process)."""
+    from controller_loop.missions.experiment import unit_scenario
+    from controller_loop.simulation import simulate
+    from waco_tools.scenario.loader import load_calibration, load_scenario
+
+    loaded = load_scenario(scenario, seed=unit.seed)
+    loaded = dataclasses.replace(loaded, calibration=load_calibration(unit.calibration))
+    loaded = unit_scenario(
+        loaded,
+        dot_ids=list(unit.dot_ids),
+        start_pose=unit.start_pose,
+        loop=unit.loops > 0,
+        heads=dict(unit.heads),
+    )
+    if unit.loops > 1:
+        mission = loaded.spec.mission.model_copy(update={"loops": unit.loops})
+        loaded = dataclasses.replace(
+            loaded, spec=loaded.spec.model_copy(update={"mission": mission})
+        )
+    path = Path(out_dir) / "runs" / f"{unit.name}.mcap"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    sim = simulate(loaded, path, overwrite=True)
+    return {
+        "unit": unit.name,
+        "log": str(path),
+        "simulated_s": sim.duration_s,
+        "wall_s": round(time.perf_counter() - t0, 1),
+        "safe_state": sim.safe_state,
+        "replans": (sim.mission_report or {}).get("replans"),
+    }
+
+
+def plan_units(mode: Mode, heads: dict[str, Path], seed: int) -> list[Unit]:
+    """The experiments: one paired unit per dot (random start) over ``heads``."""
+    from controller_loop.missions.experiment import random_start_poses
+    from waco_tools.scenario.loader import load_scenario
+    from waco_tools.tasks import task_poses
+
+    loaded = load_scenario(PAPER_SITE)
+    dots = task_poses(loaded)
+    if mode == "quick":
+        dots = [d for d in dots if d.index == 4]  # the centre dot of each pattern
+    rng = np.random.default_rng(seed)
+    starts = random_start_poses(loaded, dots, rng)
+    pairs = tuple((name, str(path)) for name, path in heads.items())
+    return [
+        Unit(d.dot_id, seed + i, pairs, dot_ids=(d.dot_id,), start_pose=starts[i])
+        for i, d in enumerate(dots)
+    ]
+
+
+def _pool(workers: int) -> concurrent.futures.ProcessPoolExecutor:
+    """Spawned workers: no PyBullet or embree state is shared with the parent."""
+    ctx = multiprocessing.get_context("spawn")
+    return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+
+
+def _result(fut: concurrent.futures.Future[Any], what: str) -> Any:
+    try:
+        return fut.result()
+    except WacoError as err:
+        raise WacoError(f"demo {what}: {err}") from err
+
+
+def run_units(
+    units: list[Unit],
+    out_dir: Path,
+    pool: concurrent.futures.ProcessPoolExecutor,
+    progress: Callable[[str], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Simulate ``units`` in ``pool``; results sorted by unit name."""
+    futures = {pool.submit(_simulate_unit, u, str(PAPER_SITE), str(out_dir)): u for u in units}
+    results: list[dict[str, Any]] = []
+    for fut in concurrent.futures.as_completed(futures):
+        unit = futures[fut]
+        res = _result(fut, f"experiment {unit.name}")
+        results.append(res)
+        if progress is not None:
+            progress(
+                f"{unit.name}: {res['simulated_s']:.0f} s simulated in {res['wall_s']:.0f} s "
+                f"({len(results)}/{len(units)})"
+            )
+    results.sort(key=lambda r: r["unit"])
+    return results
+
+
+def replay_loop(
+    log_path: Path, out_dir: Path, calibration: Path, head: str | None = None
+) -> dict[str, Any]:
+    """Replay a log (the loop's) through localization (and HAL) and score it against truth."""
+    from waco_tools.evaluation.logs import read_estimate, read_run
+    from waco_tools.evaluation.report import summary_dict
+    from waco_tools.evaluation.trajectory import evaluate_trajectory
+    from waco_tools.replay.run import ReplayOutputs, run_replay
+
+    result_path = out_dir / "replay" / f"{log_path.stem}.result.mcap"
+    result_path.parent.mkdir(parents=True, exist_ok=True)
+    replay = run_replay(
+        log_path,
+        PAPER_SITE_MODEL,
+        ReplayOutputs(log_path=result_path, overwrite=True),
+        calibration_path=calibration,
+    )
+    run = read_run(log_path, head=head)
+    trajectory = None
+    if run.ground_truth is not None:
+        trajectory = evaluate_trajectory(run.ground_truth, read_estimate(result_path))
+    summary = summary_dict(None, trajectory)
+    return {
+        "log": str(log_path),
+        "result": str(result_path),
+        "ape_rmse_m": summary["ape_rmse_m"],
+        "rpe_rmse_m": summary["rpe_rmse_m"],
+        "replay": {
+            k: replay.get(k)
+            for k in ("scans", "rejected_scans", "realtime_factor", "icp_ms_median")
+        },
+        "placed": len(run.placements),
+        "failed": [{"dot": d, "reason": w} for d, w in run.failed],
+        "trajectory_evaluation": trajectory,
+    }
+
+
+def evaluate_head(
+    head: str, logs: list[Path], out_dir: Path, trajectory: Any | None
+) -> dict[str, Any]:
+    """Score every placement of ``head`` in the experiments' logs (Table I, figures, report)."""
+    from waco_tools.evaluation.logs import read_run
+    from waco_tools.evaluation.placement import evaluate_placements
+    from waco_tools.evaluation.report import build_report, summary_dict, write_report
+
+    runs = [read_run(p, head=head) for p in logs]
+    placements = [pl for r in runs for pl in r.placements]
+    failed = [(r.path.stem, d, why) for r in runs for d, why in r.failed]
+    ev = evaluate_placements(placements) if placements else None
+    report_dir = out_dir / head / "report"
+    if ev is not None or trajectory is not None:
+        report = build_report(ev, trajectory, title=f"waco demo: {head} sensor head")
+        write_report(report, report_dir)
+    summary = dict(summary_dict(ev, trajectory))
+    summary["failed_dots"] = [{"log": a, "dot": d, "reason": w} for a, d, w in failed]
+    summary["report"] = str(report_dir)
+    return summary
+
+
+def run_demo(
+    out_dir: Path,
+    mode: Mode = "default",
+    *,
+    workers: int = 2,
+    seed: int = 2019,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
+    """Run the whole demo into ``out_dir``; returns the JSON summary (also ``demo.json``)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    say = progress or (lambda _msg: None)
+    out: dict[str, Any] = {"mode": mode, "seed": seed, "workers": workers}
+    with _pool(workers) as pool:
+        say(f"calibration routine ({CALIBRATION_POSES[mode]} poses) ...")
+        calib_future = pool.submit(run_calibration, out_dir, mode)
+        loop_future = None
+        if LOOPS[mode]:
+            say(f"A -> B -> C loop x{LOOPS[mode]} with an obstacle dropped on the path ...")
+            loop_unit = Unit("loop", seed + 1000, loops=LOOPS[mode])
+            loop_future = pool.submit(_simulate_unit, loop_unit, str(PAPER_SITE), str(out_dir))
+        calib = _result(calib_future, "calibration")
+        errs = ", ".join(
+            f"{k} {v:.3f}" for k, v in calib["direction_error_deg"]["calibrated"].items()
+        )
+        say(f"calibration: {calib['wall_s']:.0f} s, beam direction errors [deg] {errs}")
+        heads = {"uncalibrated": NOMINAL_CALIBRATION, "calibrated": Path(calib["calibration"])}
+        units = plan_units(mode, heads, seed)
+        sims = run_units(units, out_dir, pool, say)
+        loop_sim = None if loop_future is None else _result(loop_future, "loop")
+    out["calibration"] = calib
+    out["simulations"] = sims + ([] if loop_sim is None else [loop_sim])
+    logs = [Path(sim["log"]) for sim in sims]
+    # localization does not depend on the head: one replay scores it (the loop drives most)
+    replayed = loop_sim or max(sims, key=lambda r: float(r["simulated_s"]))
+    say(f"replaying {Path(replayed['log']).name} through localization ...")
+    head = None if loop_sim is not None else "calibrated"  # the dot units are paired
+    replay = replay_loop(Path(replayed["log"]), out_dir, heads["calibrated"], head)
+    trajectory = replay.pop("trajectory_evaluation")
+    replay["replans"] = replayed.get("replans")
+    out["replay"] = replay
+    if loop_sim is not None:
+        out["loop"] = replay
+    for head in HEADS:
+        say(f"evaluating the {head} head ...")
+        out[head] = evaluate_head(head, logs, out_dir, trajectory)
+    out["locations"] = out["calibrated"]["locations"]
+    out["ape_rmse_m"] = out["calibrated"]["ape_rmse_m"]
+    out["wall_s"] = round(time.perf_counter() - t0, 1)
+    write_json_atomic(out_dir / "demo.json", out)
+    return out
