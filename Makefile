@@ -9,9 +9,7 @@ setup:
 	@sh scripts/bootstrap.sh
 
 demo: setup
-	@mkdir -p $(OUT)
-	@$(BIN)/waco simulate datasets/scenarios/quick.yaml --out $(OUT)/quick.mcap --overwrite --json $(OUT)/quick.json
-	@$(BIN)/waco info $(OUT)/quick.mcap
+	@$(BIN)/waco demo --out $(OUT)/demo --json $(OUT)/demo/summary.json
 
 test: setup
 	@$(BIN)/ruff check waco_tools controller_loop tests benchmarks

@@ -44,13 +44,13 @@ def _wrap_timer(obj: Any, name: str, acc: dict[str, int], key: str) -> None:
 
 def lockstep(scenario: str, duration_s: float) -> dict[str, Any]:
     """The HIL rig alone (no recorder): real-time factor and per-part cost per cycle."""
+    from benchmarks.scenarios import load_bench_scenario
     from controller_loop.hil import HilRig
     from controller_loop.mission import make_mission
     from controller_loop.plant import Plant
     from waco_tools.model.build import build_models
-    from waco_tools.scenario.loader import load_scenario
 
-    loaded = load_scenario(SCENARIOS / f"{scenario}.yaml")
+    loaded = load_bench_scenario(scenario)
     models = build_models(loaded)
     with Plant(loaded, models.as_built) as plant:
         inner: dict[str, int] = {"physics": 0, "lidar": 0}
@@ -94,12 +94,12 @@ def lockstep(scenario: str, duration_s: float) -> dict[str, Any]:
 
 def simulate_rtf(scenario: str, duration_s: float) -> dict[str, Any]:
     """``waco simulate`` (loop + MCAP recorder + CAN log): real-time factor."""
+    from benchmarks.scenarios import load_bench_scenario
     from controller_loop.simulation import simulate
-    from waco_tools.scenario.loader import load_scenario
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        summary = simulate(load_scenario(SCENARIOS / f"{scenario}.yaml"), Path(tmp) / "r.mcap",
+        summary = simulate(load_bench_scenario(scenario), Path(tmp) / "r.mcap",
                            duration_s=duration_s)  # fmt: skip
         wall = time.perf_counter() - t0
     return {
@@ -116,13 +116,13 @@ def wall_clock(scenario: str, duration_s: float) -> dict[str, Any]:
 
     ``duration_s`` is the number of controller ticks to execute (x 2 ms): with overruns the
     run lasts longer (``wall_s``)."""
+    from benchmarks.scenarios import load_bench_scenario
     from controller_loop.hil import HilRig
     from controller_loop.mission import make_mission
     from controller_loop.plant import Plant
     from waco_tools.model.build import build_models
-    from waco_tools.scenario.loader import load_scenario
 
-    loaded = load_scenario(SCENARIOS / f"{scenario}.yaml")
+    loaded = load_bench_scenario(scenario)
     models = build_models(loaded)
     mission = make_mission(loaded)
     with (

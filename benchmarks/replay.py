@@ -50,10 +50,10 @@ DURATION_S = 20.0
 
 
 def simulate_paper_site(path: Path, duration_s: float = DURATION_S) -> Path:
+    from benchmarks.scenarios import load_bench_scenario
     from controller_loop.simulation import simulate
-    from waco_tools.scenario.loader import load_scenario
 
-    simulate(load_scenario(SCENARIO), path, duration_s=duration_s, overwrite=True)
+    simulate(load_bench_scenario("paper_site"), path, duration_s=duration_s, overwrite=True)
     return path
 
 

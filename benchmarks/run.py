@@ -36,21 +36,39 @@ BENCHMARKS: list[tuple[str, str]] = [
 
 # (module, flattened key, comparison, goal, what) — the issues' targets
 TARGETS: list[tuple[str, str, str, float, str]] = [
-    (
-        "benchmarks.sim",
-        "quick.realtime_factor",
-        ">=",
-        2.0,
-        "quick scenario, all sensors: >= 2x real time",
-    ),
-    (
-        "benchmarks.sim",
-        "paper_site.realtime_factor",
-        ">=",
-        2.0,
-        "paper site, all sensors: >= 2x real time",
-    ),
-]
+    ("benchmarks.sim", "quick.realtime_factor", ">=", 2.0,
+     "issue 2: quick scenario, all sensors, >= 2x real time"),
+    ("benchmarks.sim", "paper_site.realtime_factor", ">=", 2.0,
+     "issue 2: paper site, all sensors, >= 2x real time"),
+    ("benchmarks.loop", "lockstep_quick.realtime_factor", ">=", 1.0,
+     "issue 3: lock-step loop + plant + CAN + LiDAR (quick), >= 1x real time"),
+    ("benchmarks.loop", "lockstep_paper_site.realtime_factor", ">=", 1.0,
+     "issue 3: lock-step loop + plant + CAN + LiDAR (paper site), >= 1x real time"),
+    ("benchmarks.loop", "lockstep_paper_site.control_exec_us_mean", "<=", 200.0,
+     "issue 3: control part of a cycle, mean [us]"),
+    ("benchmarks.loop", "lockstep_paper_site.bus_load_pct_peak", "<=", 70.0,
+     "issue 3: CAN FD bus load, peak cycle [%]"),
+    ("benchmarks.planning", "rrt_star.planning_time_ms_all_legs.median", "<=", 500.0,
+     "issue 4: RRT* on the paper site, median [ms]"),
+    ("benchmarks.planning", "mpc.solve_wall_ms.p50", "<=", 5.0,
+     "issue 4: MPC solve p50 [ms]"),
+    ("benchmarks.planning", "mpc.solve_wall_ms.p99", "<=", 5.0,
+     "issue 4: MPC solve p99 [ms]"),
+    ("benchmarks.icp", "backends.tracking.trimmed_lookup.total_ms.median", "<=", 10.0,
+     "issue 5: ICP per VLP-16 scan vs the paper-site map, median [ms]"),
+    ("benchmarks.replay", "realtime_factor", ">=", 10.0,
+     "issue 5: whole replay, x real time"),
+    ("benchmarks.hal", "solve_18_beams.median_ms", "<=", 20.0,
+     "issue 6: HAL solve, 18 beams, median [ms]"),
+    ("benchmarks.demo", "wall_s", "<=", 600.0, "issue 7: make demo (default mode) wall time [s]"),
+    *[
+        ("benchmarks.demo", f"calibrated.{loc}.{key}", "<=", goal,
+         f"issue 7: calibrated head, {loc}, {what} [mm]")
+        for loc in "ABC"
+        for key, goal, what in (("mean_abs_mm", 2.0, "mean absolute"),
+                                ("mean_rel_mm", 1.0, "mean relative"))
+    ],
+]  # fmt: skip
 
 
 def _flatten(d: Any, prefix: str = "") -> dict[str, Any]:
@@ -105,8 +123,15 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", default=None, help="module names, e.g. sim icp")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING)
+    # results of modules not run this time are kept from the previous run (BENCHMARKS.json,
+    # committed beside BENCHMARKS.md), each with the machine facts of its own run
+    store = args.out.with_suffix(".json")
+    previous: dict[str, Any] = {}
+    if args.only and store.exists():
+        previous = json.loads(store.read_text())
     results: dict[str, Any] = {}
     wall: dict[str, float] = {}
+    machines: dict[str, dict[str, str]] = {}
     for module, _title in BENCHMARKS:
         short = module.split(".")[-1]
         if args.only and short not in args.only:
@@ -122,6 +147,12 @@ def main() -> None:
         except Exception:  # a failing benchmark is reported, the others still run
             results[module] = {"error": traceback.format_exc(limit=3)}
         wall[module] = time.perf_counter() - t
+        machines[module] = _machine()
+    for module, entry in previous.items():
+        if module not in results and isinstance(entry, dict) and "result" in entry:
+            results[module] = entry["result"]
+            wall[module] = float(entry.get("wall_s", float("nan")))
+            machines[module] = entry.get("machine", {})
     machine = _machine()
     cmd = "make bench  (python -m benchmarks.run" + (
         f" --only {' '.join(args.only)})" if args.only else ")"
@@ -130,9 +161,9 @@ def main() -> None:
         "# Benchmarks",
         "",
         f"Command: `{cmd}`. Machine: {machine['cpu']}, {machine['cores']} cores, Python "
-        f"{machine['python']}, commit {machine['commit']}, {machine['date']}, load average at the "
-        f"end {machine['load average']}. The machine is shared and noisy: compare medians and "
-        "ratios measured in the same run; nothing here is asserted by the tests.",
+        f"{machine['python']}, written {machine['date']} (each section names its own run). The "
+        "machine is shared and noisy: compare medians and ratios measured in the same run; "
+        "nothing here is asserted by the tests. Raw results: `BENCHMARKS.json`.",
         "",
         "## Targets",
         "",
@@ -151,7 +182,12 @@ def main() -> None:
     for module, title in BENCHMARKS:
         if module not in results:
             continue
-        lines += ["", f"## {title}", "", f"`{module}` ({wall[module]:.0f} s)", ""]
+        m = machines.get(module, {})
+        lines += [
+            "", f"## {title}", "",
+            f"`{module}` ({wall[module]:.0f} s; run {m.get('date', '?')}, commit "
+            f"{m.get('commit', '?')}, load average {m.get('load average', '?')})", "",
+        ]  # fmt: skip
         flat = _flatten(results[module])
         if "error" in flat:
             lines += ["```", str(flat["error"]).strip(), "```"]
@@ -161,8 +197,13 @@ def main() -> None:
     tmp = args.out.with_name(f".{args.out.name}.tmp")
     tmp.write_text("\n".join(lines) + "\n")
     tmp.replace(args.out)
-    (ROOT / "out").mkdir(exist_ok=True)
-    (ROOT / "out" / "benchmarks.json").write_text(json.dumps(results, indent=2, default=str))
+    entries = {
+        k: {"result": v, "wall_s": wall[k], "machine": machines.get(k, {})}
+        for k, v in results.items()
+    }
+    tmp = store.with_name(f".{store.name}.tmp")
+    tmp.write_text(json.dumps(entries, indent=2, sort_keys=True, default=str) + "\n")
+    tmp.replace(store)
     print(f"wrote {args.out}", file=sys.stderr)
 
 

@@ -17,11 +17,11 @@ SCENARIOS = ROOT / "datasets" / "scenarios"
 
 def _lidar_rays_per_s(repeats: int = 10) -> dict[str, float]:
     """Embree rays/s for VLP-16 sweeps (28.8k rays) in the paper site's as-built world."""
+    from benchmarks.scenarios import load_bench_scenario
     from waco_tools.model.build import build_models
     from waco_tools.model.raycast import RayCaster
-    from waco_tools.scenario.loader import load_scenario
 
-    models = build_models(load_scenario(SCENARIOS / "paper_site.yaml"))
+    models = build_models(load_bench_scenario("paper_site"))
     caster = RayCaster(models.as_built)
     az = np.linspace(0.0, 2.0 * np.pi, 1800, endpoint=False)
     el = np.deg2rad(np.arange(-15.0, 16.0, 2.0))
@@ -44,13 +44,13 @@ def _lidar_rays_per_s(repeats: int = 10) -> dict[str, float]:
 
 def run(quick_s: float = 6.0, paper_s: float = 20.0) -> dict[str, Any]:
     """Simulate quick and paper_site with all sensors on; real-time factors from the same run."""
+    from benchmarks.scenarios import load_bench_scenario
     from controller_loop.simulation import simulate
-    from waco_tools.scenario.loader import load_scenario
 
     out: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name, duration in (("quick", quick_s), ("paper_site", paper_s)):
-            loaded = load_scenario(SCENARIOS / f"{name}.yaml")
+            loaded = load_bench_scenario(name)
             t = time.perf_counter()
             summary = simulate(loaded, Path(tmp) / f"{name}.mcap", duration_s=duration)
             wall = time.perf_counter() - t

@@ -23,6 +23,7 @@ import concurrent.futures
 import dataclasses
 import logging
 import multiprocessing
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -45,7 +46,7 @@ Mode = Literal["quick", "default", "full"]
 # where the robot stands for the calibration routine: facing the south-west corner of the hall,
 # where the floor, the walls S and W and the stub RA give non-parallel modeled planes
 CALIBRATION_STANCE = (1.0, 1.5, -150.0)
-CALIBRATION_POSES = {"quick": 16, "default": 24, "full": 40}
+CALIBRATION_POSES = {"quick": 16, "default": 20, "full": 40}
 LOOPS = {"quick": 0, "default": 1, "full": 3}  # A -> B -> C cycles
 NOMINAL_CALIBRATION = ROOT / "calibration" / "nominal.yaml"
 HEADS = ("uncalibrated", "calibrated")
@@ -173,7 +174,12 @@ def plan_units(mode: Mode, heads: dict[str, Path], seed: int) -> list[Unit]:
 
 
 def _pool(workers: int) -> concurrent.futures.ProcessPoolExecutor:
-    """Spawned workers: no PyBullet or embree state is shared with the parent."""
+    """Spawned workers: no PyBullet or embree state is shared with the parent. Each worker is
+    one single-threaded simulation (one per core): thread pools inside the numerical
+    libraries would only contend (measured: two paper-site units side by side took 42-46 s
+    with one thread each against 51-54 s with the libraries' default pools)."""
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")  # inherited by the spawned workers
     ctx = multiprocessing.get_context("spawn")
     return concurrent.futures.ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
 

@@ -79,14 +79,9 @@ tasks:
   - {id: C, location: C, wall: N, side: left, u_m: 12.1, z_m: 1.0,
      pattern: {rows: 3, cols: 3, spacing_m: 0.05}}
 mission:
-  kind: scripted
-  base:
-    - {duration_s: 1.0}
-    - {duration_s: 4.0, v_m_s: 0.4}
-    - {duration_s: 3.0, omega_rad_s: 0.5}
-    - {duration_s: 6.0, v_m_s: 0.5}
-    - {duration_s: 3.0, omega_rad_s: -0.4}
-  arm:
-    - {duration_s: 4.0, joints_rad: [4.806, 2.923, 1.003, 4.203, 1.443, 1.321]}
-    - {duration_s: 4.0, joints_rad: [4.3, 2.6, 1.3, 4.0, 1.6, 1.0]}
-    - {duration_s: 4.0, joints_rad: [5.2, 3.1, 0.9, 4.4, 1.3, 1.6]}
+  # the paper's experiment (Sec. IV-B): every dot approached from a random start several
+  # metres away, then A -> B -> C loops with the trolley dropped on the path
+  kind: experiment
+  start_distance_m: [2.5, 4.0]
+  dots_per_location: 9
+  loops: 1

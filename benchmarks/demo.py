@@ -1,0 +1,54 @@
+"""The paper's experiment end to end (issue 7): ``waco demo`` in its default mode.
+
+Calibration routine (20 poses) beside one A -> B -> C loop with the trolley dropped on the path,
+then 27 paired experiments (each dot from a random start 2.5-4 m away, HAL solved with the
+uncalibrated and the calibrated head, one dot each), replay of the loop, evaluation. Reports
+Table I per head beside the paper, the wall time against the 10-minute goal, the per-unit
+simulated and wall times, and the calibration's beam direction errors.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def run(mode: str = "default") -> dict[str, Any]:
+    from waco_tools.demo import run_demo
+
+    with tempfile.TemporaryDirectory(prefix="waco_bench_demo_") as tmp:
+        res = run_demo(Path(tmp) / "demo", mode, workers=2)  # type: ignore[arg-type]
+    sims = [s for s in res["simulations"] if s["unit"] != "loop"]
+    loop = next((s for s in res["simulations"] if s["unit"] == "loop"), None)
+    out: dict[str, Any] = {
+        "mode": mode,
+        "wall_s": res["wall_s"],
+        "units": len(sims),
+        "unit_simulated_s_median": float(np.median([s["simulated_s"] for s in sims])),
+        "unit_wall_s_median": float(np.median([s["wall_s"] for s in sims])),
+        "calibration": {
+            "poses": res["calibration"]["poses"],
+            "simulated_s": res["calibration"]["simulated_s"],
+            "wall_s": res["calibration"]["wall_s"],
+            "direction_error_deg": res["calibration"]["direction_error_deg"],
+        },
+        "ape_rmse_mm": None if res["ape_rmse_m"] is None else 1e3 * res["ape_rmse_m"],
+    }
+    if loop is not None:
+        out["loop"] = {
+            "simulated_s": loop["simulated_s"],
+            "wall_s": loop["wall_s"],
+            "replans": loop.get("replans"),
+            "placed": res["loop"]["placed"],
+            "failed": len(res["loop"]["failed"]),
+        }
+    for head in ("uncalibrated", "calibrated"):
+        out[head] = {
+            loc: {k: v[k] for k in ("mean_abs_mm", "mean_rel_mm", "max_abs_mm", "n")}
+            for loc, v in sorted(res[head]["locations"].items())
+        }
+        out[head]["failed_dots"] = len(res[head]["failed_dots"])
+    return out

@@ -1,0 +1,55 @@
+"""`waco demo --quick`: the paper's experiment end to end, reduced (one dot per location):
+calibration routine + solver, three paired experiments through the whole stack (CAN loop,
+plant, live localization, manager, HAL), replay, evaluation, Table I twice."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+from click.testing import CliRunner
+
+from waco_tools.cli.main import cli
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    out = tmp_path_factory.mktemp("demo")
+    res = CliRunner().invoke(
+        cli, ["demo", "--quick", "--out", str(out / "d"), "--json", str(out / "s.json")]
+    )
+    return {"exit": res.exit_code, "output": res.output, "out": out, "exc": res.exception}
+
+
+@pytest.mark.slow
+def test_quick_demo_runs_and_prints_table_i_twice(demo_run: dict[str, Any]) -> None:
+    assert demo_run["exit"] == 0, (demo_run["exc"], demo_run["output"][-2000:])
+    text = demo_run["output"]
+    assert "Uncalibrated sensor head" in text and "After the calibration workflow" in text
+    assert text.count("| B |") == 2
+    summary = json.loads((demo_run["out"] / "s.json").read_text())
+    assert summary == json.loads((demo_run["out"] / "d" / "demo.json").read_text())
+    assert set(summary["locations"]) == {"A", "B", "C"}
+    assert all(v["n"] == 1 for v in summary["locations"].values())
+    assert summary["ape_rmse_m"] is not None and summary["ape_rmse_m"] < 0.01
+    for head in ("uncalibrated", "calibrated"):
+        assert (Path(summary[head]["report"]) / "report.md").exists()
+
+
+@pytest.mark.slow
+def test_calibration_removes_the_error_that_grows_with_the_reference_distance(
+    demo_run: dict[str, Any],
+) -> None:
+    """B's lateral reference is 11.5 m away, A's 1.7 m: the injected beam rotation errors
+    cost far more at B; after the calibration workflow B is as good as A. (C's vertical
+    reference, the floor, is inclined in reality: calibration cannot remove that.)"""
+    summary = json.loads((demo_run["out"] / "s.json").read_text())
+    unc = summary["uncalibrated"]["locations"]
+    cal = summary["calibrated"]["locations"]
+    assert unc["B"]["mean_abs_mm"] > 10.0 > 3.0 * unc["A"]["mean_abs_mm"]
+    assert cal["B"]["mean_abs_mm"] < 3.0 and cal["A"]["mean_abs_mm"] < 3.0
+    assert cal["C"]["mean_abs_mm"] > 8.0  # the floor at C, in both conditions
+    errs = summary["calibration"]["direction_error_deg"]
+    assert max(errs["calibrated"].values()) < 0.5 * min(errs["nominal"].values())
