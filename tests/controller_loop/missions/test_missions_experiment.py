@@ -375,7 +375,8 @@ def test_random_starts_are_reproducible_free_and_at_the_distance(
     assert [u.start for u in units] != [u.start for u in other]
     mission = ExperimentMissionRunner(loaded)
     grid = mission.grid
-    lo, hi = ExperimentMission().start_distance_m
+    assert isinstance(loaded.spec.mission, ExperimentMission)
+    lo, hi = loaded.spec.mission.start_distance_m
     for u in units:
         stance = mission.plans[u.dot_id].stance
         d = np.hypot(u.start.x_m - stance[0], u.start.y_m - stance[1])
