@@ -29,6 +29,9 @@ def run(mode: str = "default") -> dict[str, Any]:
         "units": len(sims),
         "unit_simulated_s_median": float(np.median([s["simulated_s"] for s in sims])),
         "unit_wall_s_median": float(np.median([s["wall_s"] for s in sims])),
+        "unit_realtime_factor_median": float(
+            np.median([s["simulated_s"] / s["wall_s"] for s in sims])
+        ),
         "calibration": {
             "poses": res["calibration"]["poses"],
             "simulated_s": res["calibration"]["simulated_s"],

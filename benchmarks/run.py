@@ -48,12 +48,14 @@ TARGETS: list[tuple[str, str, str, float, str]] = [
      "issue 3: control part of a cycle, mean [us]"),
     ("benchmarks.loop", "lockstep_paper_site.bus_load_pct_peak", "<=", 70.0,
      "issue 3: CAN FD bus load, peak cycle [%]"),
-    ("benchmarks.planning", "rrt_star.planning_time_ms_all_legs.median", "<=", 500.0,
-     "issue 4: RRT* on the paper site, median [ms]"),
-    ("benchmarks.planning", "mpc.solve_wall_ms.p50", "<=", 5.0,
-     "issue 4: MPC solve p50 [ms]"),
-    ("benchmarks.planning", "mpc.solve_wall_ms.p99", "<=", 5.0,
-     "issue 4: MPC solve p99 [ms]"),
+    ("benchmarks.planning", "rrt_star.planning_time_ms_all_legs.max", "<=", 500.0,
+     "issue 4: RRT* on the paper site, slowest of 40 plans [ms]"),
+    ("benchmarks.planning", "mpc.ee_1p5m.solve_wall_ms.p50", "<=", 5.0,
+     "issue 4: MPC solve p50, end effector 1.5 m away [ms]"),
+    ("benchmarks.planning", "mpc.ee_1p5m.solve_wall_ms.p99", "<=", 5.0,
+     "issue 4: MPC solve p99, end effector 1.5 m away [ms]"),
+    ("benchmarks.demo", "unit_realtime_factor_median", ">=", 1.0,
+     "issue 4: whole-mission simulation (an experiment unit, two side by side), x real time"),
     ("benchmarks.icp", "backends.tracking.trimmed_lookup.total_ms.median", "<=", 10.0,
      "issue 5: ICP per VLP-16 scan vs the paper-site map, median [ms]"),
     ("benchmarks.replay", "realtime_factor", ">=", 10.0,
@@ -121,7 +123,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "BENCHMARKS.md")
     parser.add_argument("--only", nargs="*", default=None, help="module names, e.g. sim icp")
+    parser.add_argument(
+        "--report", action="store_true", help="run nothing: rewrite the report from the JSON"
+    )
     args = parser.parse_args()
+    if args.report:
+        args.only = ["(none)"]
     logging.basicConfig(level=logging.WARNING)
     # results of modules not run this time are kept from the previous run (BENCHMARKS.json,
     # committed beside BENCHMARKS.md), each with the machine facts of its own run
@@ -155,7 +162,7 @@ def main() -> None:
             machines[module] = entry.get("machine", {})
     machine = _machine()
     cmd = "make bench  (python -m benchmarks.run" + (
-        f" --only {' '.join(args.only)})" if args.only else ")"
+        " --report)" if args.report else f" --only {' '.join(args.only)})" if args.only else ")"
     )
     lines = [
         "# Benchmarks",
