@@ -111,6 +111,20 @@ def run_calibration(out_dir: Path, mode: Mode, scenario: Path = PAPER_SITE) -> d
     }
 
 
+def total_station_floor_mm(scenario: Path = PAPER_SITE) -> dict[str, float]:
+    """The mean in-plane errors a perfect robot would show, from the total station's noise
+    alone (sigma per axis): absolute = Rayleigh mean sigma*sqrt(pi/2); relative (difference
+    of two measurements, sigma*sqrt(2) per axis) = 2*sigma*sqrt(pi)/2."""
+    from waco_tools.scenario.loader import load_scenario
+
+    sigma_mm = 1e3 * load_scenario(scenario).spec.sensors.total_station.sigma_m
+    return {
+        "sigma_mm": sigma_mm,
+        "abs": sigma_mm * float(np.sqrt(np.pi / 2.0)),
+        "rel": sigma_mm * float(np.sqrt(2.0) * np.sqrt(np.pi / 2.0)),
+    }
+
+
 def calibration_errors_deg(true: Any, believed: Any) -> dict[str, float]:
     """Angle between each laser's believed and true beam direction [deg]."""
     out = {}
@@ -318,6 +332,7 @@ def run_demo(
     for head in HEADS:
         say(f"evaluating the {head} head ...")
         out[head] = evaluate_head(head, logs, out_dir, trajectory)
+    out["total_station_floor_mm"] = total_station_floor_mm()
     out["locations"] = out["calibrated"]["locations"]
     out["ape_rmse_m"] = out["calibrated"]["ape_rmse_m"]
     out["wall_s"] = round(time.perf_counter() - t0, 1)

@@ -83,6 +83,14 @@ def demo(
         "Uncalibrated sensor head (the injected extrinsic error)", result["uncalibrated"]
     )
     lines += ["", *_table("After the calibration workflow", result["calibrated"])]
+    floor = result.get("total_station_floor_mm")
+    if floor is not None:
+        lines += [
+            "",
+            f"Measurement floor (total station sigma {floor['sigma_mm']:.2f} mm per axis): a "
+            f"perfect robot would score {floor['abs']:.2f} mm absolute, {floor['rel']:.2f} mm "
+            "relative.",
+        ]
     loop = result.get("loop")
     if loop is not None:
         lines += [
