@@ -138,6 +138,10 @@ class ManagerConfig:
     approach_heading_deg: float = 15.0
     arrive_m: float = 0.15  # a pose goal is reached within this ...
     arrive_heading_deg: float = 10.0  # ... and this
+    # navigating, the base standing still this long short of the goal replans from where it
+    # is, at most end_replans times per goal
+    nav_stall_s: float = 1.0
+    end_replans: int = 3
     # the footprint (base + carried arm) is grown by this for planning, and by the smaller
     # check margin when the remaining path is checked at map updates: the hysteresis keeps a
     # path that hugs obstacles from being replanned at every flipped cell
@@ -615,6 +619,8 @@ class Manager:
         self._still_since: int | None = None
         self._errors: deque[tuple[int, float]] = deque()
         self._backoff_from: F64 | None = None
+        self._end_replans = 0
+        self._nav_still_since: int | None = None
         self._routine: _HalRoutine | None = None
         self._contact_ns: int | None = None
         self._hold_q: F64 | None = None
@@ -808,6 +814,25 @@ class Manager:
         elif self._clock.finished and dist < c.arrive_m and dyaw < np.deg2rad(c.arrive_heading_deg):
             self._next_goal(state, f"{self._goal_name()} reached")
             return References(arm_mode=ArmRefMode.HOLD)
+        if not self._still(state):
+            self._nav_still_since = None
+        elif self._nav_still_since is None:
+            self._nav_still_since = self._t_ns
+        elif (self._t_ns - self._nav_still_since) / _NS >= c.nav_stall_s:
+            # the base stopped short of the goal with the path's reference ahead of it (e.g.
+            # beside the path's end: a skid-steer base cannot move sideways, and the MPC's 1 s
+            # horizon sees no way there): plan again from here (turn, drive, turn), a few times
+            if self._end_replans >= c.end_replans:
+                raise _GoalFailedError(f"navigation: stopped {dist:.2f} m from the goal")
+            self._end_replans += 1
+            self._nav_still_since = None
+            assert self._nav is not None
+            res = self._nav.plan(pose, goal_xy, goal_yaw)
+            self.replans += 1
+            self.timings["rrt_s"].append(res.planning_time_s)
+            why = f"replanned: stopped {dist:.2f} m / {np.rad2deg(dyaw):.0f} deg from the goal"
+            self._state_event(Phase.NAVIGATE, Phase.NAVIGATE, f"{self._goal_name()}: {why}")
+            self._follow(res.path, "replanned")
         dt = 0.0 if self._last_update_ns is None else (self._t_ns - self._last_update_ns) / _NS
         self._last_update_ns = self._t_ns
         t_ref = self._clock.update(pose, dt)
