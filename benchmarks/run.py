@@ -26,6 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 # (module, title) in report order; a module that does not exist yet is skipped
 BENCHMARKS: list[tuple[str, str]] = [
     ("benchmarks.sim", "Simulation (issue 2)"),
+    ("benchmarks.can_codec", "CAN codec (issue 3)"),
     ("benchmarks.loop", "Control loop over virtual CAN (issue 3)"),
     ("benchmarks.planning", "Planning and MPC (issue 4)"),
     ("benchmarks.icp", "ICP against the building model (issue 5)"),

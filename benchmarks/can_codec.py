@@ -1,6 +1,7 @@
 """Codec cost benchmark: median encode and decode time per frame and per control cycle.
 
-Run ``python -m controller_loop.can.bench``; numbers go to README.md, never into assertions.
+Part of ``make bench`` (``run()``), or alone: ``python -m benchmarks.can_codec`` prints the
+table of ``controller_loop/can/README.md``; never used in assertions.
 Besides the codec's own path it times cantools' defaults (``encode(strict=True)``,
 ``decode(decode_choices=True)``) on the same frames, to show what the prebuilt checks save.
 """
@@ -113,6 +114,22 @@ def cycle_cost_us(rows: list[FrameTiming]) -> dict[str, float]:
             controller += n * r.decode_us
             device += n * r.encode_us
     return {"controller_us": controller, "devices_us": device}
+
+
+def run() -> dict[str, Any]:
+    """Per-frame median costs [us] and the cost per 500 Hz cycle, for BENCHMARKS.md."""
+    rows = measure_codec()
+    out: dict[str, Any] = {
+        r.name: {
+            "encode_us": r.encode_us,
+            "decode_us": r.decode_us,
+            "cantools_strict_encode_us": r.cantools_encode_us,
+            "cantools_decode_us": r.cantools_decode_us,
+        }
+        for r in rows
+    }
+    out["per_cycle"] = cycle_cost_us(rows)
+    return out
 
 
 def main() -> None:
