@@ -20,13 +20,13 @@ from waco_tools.io.typestore import get_typestore
 R_TOOL = np.column_stack([[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 
 
-def _status(stamp_ns: int, dot_id: str, status: str, T: np.ndarray) -> object:
+def _status(stamp_ns: int, dot_id: str, status: str, T: np.ndarray, head: str = "") -> object:
     cls = get_typestore().types["waco_msgs/msg/TaskStatus"]
     reason = "" if status == "placed" else "unreachable"
     header = m.make_header(stamp_ns, "map")
     return cls(
         header=header, dot_id=dot_id, status=status, reason=reason, tool_pose=m.T_to_pose(T),
-        head="",
+        head=head,
     )  # fmt: skip
 
 
@@ -95,3 +95,41 @@ def test_result_without_estimate_is_a_clear_error(logs: tuple[Path, Path], tmp_p
     r = CliRunner().invoke(cli, ["evaluate", str(run), str(run), "--out", str(tmp_path / "o")])
     assert r.exit_code != 0
     assert "no /estimate/base_pose topic" in str(r.exception) + r.output
+
+
+def write_paired_run(path: Path, shifts_m: dict[str, np.ndarray]) -> None:
+    """Each of 4 dots placed once per head (a paired experiment), the head's own shift."""
+    with LogWriter(path, {"waco.scenario_name": "test"}) as w:
+        dots = [(f"A.{i}", make_T(R_TOOL, [2.0 + 0.05 * i, 0.15, 1.0])) for i in range(4)]
+        tasks = [m.task_msg(d, "A", T, wall="S", side="left", index_in_pattern=i)
+                 for i, (d, T) in enumerate(dots)]  # fmt: skip
+        w.write(topics.TASKS, m.task_array_msg(0, "map", tasks), 0)
+        t = 0
+        for dot_id, T in dots:
+            for head, shift in shifts_m.items():
+                t += 100_000_000
+                w.write(topics.TASK_STATUS, _status(t, dot_id, "placed", T, head), t)
+                p = T[:3, 3] + shift
+                w.write(topics.GT_TOTAL_STATION, m.point_stamped_msg(t, "map", p), t)
+
+
+def test_paired_heads_are_scored_one_at_a_time(tmp_path: Path) -> None:
+    run = tmp_path / "paired.mcap"
+    write_paired_run(run, {"good": np.array([0.001, 0.0, 0.0]), "bad": np.array([0.0, 0.0, 0.02])})
+    r = CliRunner().invoke(cli, ["evaluate", str(run), "--out", str(tmp_path / "o")])
+    assert r.exit_code != 0
+    assert "several head calibrations ['bad', 'good']" in str(r.exception) + r.output
+    for head, mm in (("good", 1.0), ("bad", 20.0)):
+        js = tmp_path / f"{head}.json"
+        r = CliRunner().invoke(
+            cli, ["evaluate", str(run), "--out", str(tmp_path / head), "--head", head,
+                  "--json", str(js), "--no-figures"],
+        )  # fmt: skip
+        assert r.exit_code == 0, r.output
+        a = json.loads(js.read_text())["locations"]["A"]
+        assert a["n"] == 4 and a["mean_abs_mm"] == pytest.approx(mm, abs=1e-6)
+    r = CliRunner().invoke(
+        cli, ["evaluate", str(run), "--out", str(tmp_path / "x"), "--head", "nope"]
+    )
+    assert r.exit_code != 0
+    assert "no placements with head calibration 'nope'" in str(r.exception) + r.output
