@@ -147,11 +147,14 @@ class ManagerConfig:
     # path that hugs obstacles from being replanned at every flipped cell
     footprint_margin_m: float = 0.15
     check_margin_m: float = 0.08
-    # a collision predicted within this distance of the robot replans at once; farther ones
-    # at most every replan_interval_s (the map is still discovering the obstacle: a path
-    # planned around what is seen of it would be replanned again at the next sweep)
+    # a collision predicted within replan_now_m of the robot replans at most every
+    # replan_near_interval_s (a base standing close to an obstacle would otherwise replan at
+    # every sweep while it turns away), farther ones at most every replan_interval_s (the map
+    # is still discovering the obstacle: a path planned around what is seen of it would be
+    # replanned again at the next sweep)
     replan_now_m: float = 1.5
     replan_interval_s: float = 1.0
+    replan_near_interval_s: float = 0.5
     # RRT* budget for planning in the loop: with the carried arm's long footprint an
     # iteration costs 2-8 ms (footprint checks near walls), rewiring iterations more. Measured
     # in the quick room (3.5 m around a box): refining 300 iterations after the first path
@@ -730,11 +733,37 @@ class Manager:
     def _start_navigation(self, pose: F64) -> None:
         self.mpc.reset()
         goal_xy, goal_yaw = self._nav_goal()
-        self._nav = NavigationPlanner(self.grid, self._footprint(), self.cfg.rrt)
+        self._nav = None
         self._checker = FootprintChecker(self.grid, self._footprint(self.cfg.check_margin_m))
-        res = self._nav.plan(pose, goal_xy, goal_yaw)
+        res = self._plan_from(pose, goal_xy, goal_yaw)
         self.timings["rrt_s"].append(res.planning_time_s)
         self._follow(res.path, "planned")
+
+    def _plan_from(self, pose: F64, goal_xy: F64, goal_yaw: float) -> Any:
+        """RRT* from the robot's pose. The robot may stand inside the planning margin of an
+        obstacle (it drives on paths checked with the smaller check margin, and obstacles
+        appear): then the start would count as a collision, so it plans with the check
+        margin, or with the bare carried footprint, instead (escaping close quarters)."""
+        margins = (self.cfg.footprint_margin_m, self.cfg.check_margin_m, 0.0)
+        for i, margin in enumerate(margins):
+            nav = (
+                self._nav
+                if i == 0 and self._nav is not None
+                else NavigationPlanner(self.grid, self._footprint(margin), self.cfg.rrt)
+            )
+            if nav.checker.pose_free(pose) or i == len(margins) - 1:
+                if i > 0:
+                    log.info(
+                        "%s: the base stands within %.2f m of an obstacle: planning with a "
+                        "%.2f m margin", self._goal_name(), margins[0], margin,
+                    )  # fmt: skip
+                    # and checking with no more than that, or the start itself would count
+                    # as a predicted collision at every map update
+                    check = min(margin, self.cfg.check_margin_m)
+                    self._checker = FootprintChecker(self.grid, self._footprint(check))
+                self._nav = nav
+                return nav.plan(pose, goal_xy, goal_yaw)
+        raise AssertionError("unreachable")
 
     def _follow(self, path: Any, how: str) -> None:
         c = self.cfg
@@ -776,11 +805,11 @@ class Manager:
             return
         near = float(np.hypot(*(hit[:2] - pose[:2]))) < self.cfg.replan_now_m
         since_s = (self._t_ns - self._last_replan_ns) / _NS
-        if not near and since_s < self.cfg.replan_interval_s:
+        if since_s < (self.cfg.replan_near_interval_s if near else self.cfg.replan_interval_s):
             return
         self._last_replan_ns = self._t_ns
         goal_xy, goal_yaw = self._nav_goal()
-        plan = self._nav.plan(pose, goal_xy, goal_yaw)
+        plan = self._plan_from(pose, goal_xy, goal_yaw)
         self.replans += 1
         self.timings["rrt_s"].append(plan.planning_time_s)
         why = f"replanned: collision predicted at ({hit[0]:.2f}, {hit[1]:.2f})"
@@ -826,8 +855,7 @@ class Manager:
                 raise _GoalFailedError(f"navigation: stopped {dist:.2f} m from the goal")
             self._end_replans += 1
             self._nav_still_since = None
-            assert self._nav is not None
-            res = self._nav.plan(pose, goal_xy, goal_yaw)
+            res = self._plan_from(pose, goal_xy, goal_yaw)
             self.replans += 1
             self.timings["rrt_s"].append(res.planning_time_s)
             why = f"replanned: stopped {dist:.2f} m / {np.rad2deg(dyaw):.0f} deg from the goal"
