@@ -239,9 +239,9 @@ class BusMonitor:
         with self._lock:
             return 100.0 * np.array(self._busy_s) / (self.period_ns * 1e-9)
 
-    def close(self) -> None:
+    def close(self, complete: bool = True) -> None:
         if self.writer is not None:
-            self.writer.close()
+            self.writer.close(complete)
 
 
 @dataclass(frozen=True)
@@ -530,8 +530,9 @@ class HilRig:
         }
 
     # ------------------------------------------------------------------ life cycle
-    def close(self) -> None:
-        """Stop the plant thread (real time), shut down every bus, close the CAN log."""
+    def close(self, complete: bool = True) -> None:
+        """Stop the plant thread (real time), shut down every bus, close the CAN log (kept
+        only when the run is ``complete``)."""
         if self._plant_thread is not None and self._plant_thread.is_alive():
             self._plant_stop.set()
             self._plant_thread.join(10.0)
@@ -539,10 +540,10 @@ class HilRig:
             bus.shutdown()
         self._buses.clear()
         if self.monitor is not None:
-            self.monitor.close()
+            self.monitor.close(complete)
 
     def __enter__(self) -> HilRig:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        self.close(complete=exc_type is None)

@@ -108,14 +108,16 @@ class CanLogWriter:
 
     Frames are written with their own timestamps (simulated time in lock-step runs). ``.blf``
     and ``.log`` files are byte-identical for identical frames; ``.asc`` has a wall-clock
-    date line in its header.
+    date line in its header. The file is written under a temporary name beside ``path`` and
+    renamed when closed complete; an interrupted run leaves no log that looks complete.
     """
 
     def __init__(self, path: Path) -> None:
         if path.suffix not in LOG_SUFFIXES:
             raise CanProtocolError(f"{path}: CAN log must end in one of {LOG_SUFFIXES}")
+        self._tmp = path.with_name(f".{path.stem}.partial{path.suffix}")
         try:
-            self._writer = can.Logger(path)
+            self._writer = can.Logger(self._tmp)
         except OSError as err:
             raise CanProtocolError(f"{path}: cannot open CAN log: {err.strerror}") from err
         self.path = path
@@ -126,11 +128,16 @@ class CanLogWriter:
         self._writer.on_message_received(msg)
         self.frames_written += 1
 
-    def close(self) -> None:
+    def close(self, complete: bool = True) -> None:
+        """Finish the file: renamed to ``path`` when ``complete``, else removed."""
         if not self._closed:
             self._closed = True
             self._writer.stop()
-            log.debug("wrote %d frames to %s", self.frames_written, self.path)
+            if complete:
+                self._tmp.replace(self.path)
+                log.debug("wrote %d frames to %s", self.frames_written, self.path)
+            else:
+                self._tmp.unlink(missing_ok=True)
 
     def __enter__(self) -> CanLogWriter:
         return self
@@ -141,7 +148,7 @@ class CanLogWriter:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self.close()
+        self.close(complete=exc_type is None)
 
 
 def read_can_log(path: Path) -> Iterator[can.Message]:

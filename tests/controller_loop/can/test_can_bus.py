@@ -122,3 +122,12 @@ def test_log_errors_name_the_file(tmp_path: Path) -> None:
         CanLogWriter(tmp_path / "run.txt")
     with pytest.raises(CanProtocolError, match="not found"):
         list(read_can_log(tmp_path / "missing.blf"))
+
+
+def test_an_interrupted_log_leaves_no_file(codec: Codec, tmp_path: Path) -> None:
+    path = tmp_path / "run.blf"
+    with pytest.raises(KeyboardInterrupt), CanLogWriter(path) as log:
+        log.write(_feedback(codec, 0))
+        assert not path.exists()  # written under a temporary name until complete
+        raise KeyboardInterrupt
+    assert list(tmp_path.iterdir()) == []
