@@ -65,19 +65,9 @@ class Unit:
     loops: int = 0
 
 
-def _override_scenario(loaded: Any, **robot_updates: Any) -> Any:
-    from waco_tools.scenario.schema import PlanarPose
-
-    updates = dict(robot_updates)
-    if "start" in updates:
-        x, y, yaw = updates["start"]
-        updates["start"] = PlanarPose(x_m=x, y_m=y, yaw_deg=yaw)
-    robot = loaded.spec.robot.model_copy(update=updates)
-    return dataclasses.replace(loaded, spec=loaded.spec.model_copy(update={"robot": robot}))
-
-
 def run_calibration(out_dir: Path, mode: Mode, scenario: Path = PAPER_SITE) -> dict[str, Any]:
     """Simulate the calibration routine at the corner stance and estimate the extrinsics."""
+    from controller_loop.missions.experiment import with_start
     from controller_loop.simulation import simulate
     from waco_tools.calibration.workflow import calibrate_log
     from waco_tools.io.log import LogReader, SensorLog
@@ -85,7 +75,7 @@ def run_calibration(out_dir: Path, mode: Mode, scenario: Path = PAPER_SITE) -> d
     from waco_tools.scenario.loader import load_scenario, save_calibration
     from waco_tools.scenario.schema import CalibrationMission
 
-    loaded = _override_scenario(load_scenario(scenario), start=CALIBRATION_STANCE)
+    loaded = with_start(load_scenario(scenario), CALIBRATION_STANCE)
     spec = loaded.spec.model_copy(
         update={"mission": CalibrationMission(poses=CALIBRATION_POSES[mode])}
     )

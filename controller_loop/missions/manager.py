@@ -1084,6 +1084,11 @@ class Manager:
             return [(self.heads[0][0], np.asarray(primary.T_map_base, dtype=float), hal.result)]
         out = []
         for name, cal in self.heads:
+            if cal == self.calibration:  # the robot's own calibration: solved already
+                summary = dict(hal.result, head=name)
+                self._events.append(MissionEvent(self._t_ns, "hal", summary))
+                out.append((name, np.asarray(primary.T_map_base, dtype=float), summary))
+                continue
             t0 = time.perf_counter()
             try:
                 res = solve_hal(hal.T_init, hal.poses, cal, self.site.caster, self.cfg.hal)
