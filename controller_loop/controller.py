@@ -197,6 +197,7 @@ class Controller:
         self._odom_every = max(1, round(cfg.rate_hz / cfg.odom_rate_hz))
         self._rad_per_tick = 2.0 * math.pi / cfg.wheel_ticks_per_rev
         self._R_base_imu = np.asarray(description.T_base_imu[:3, :3], dtype=float)
+        self._R_base_imu_rows: list[list[float]] = self._R_base_imu.tolist()
         # ---- decoded state (encoder frame for the arm, base_link / imu_link for the rest)
         self.wheel_position_rad = np.zeros(4)
         self.wheel_velocity_rad_s = np.zeros(4)
@@ -208,6 +209,7 @@ class Controller:
         self.feedback_stamp_ns = -1
         self.yaw_rate_rad_s = math.nan  # base_link z, from the gyro
         self.gravity_base_m_s2 = np.array(STANDARD_GRAVITY_BASE)
+        self._gravity_base: list[float] = self.gravity_base_m_s2.tolist()
         self.laser_range_m = np.full(3, np.nan)
         self.laser_stamp_ns = -1
         self.tool_contact = False
@@ -386,10 +388,17 @@ class Controller:
             w = (s["angular_rate_x_rad_s"], s["angular_rate_y_rad_s"], s["angular_rate_z_rad_s"])
             f = (s["specific_force_x_m_s2"], s["specific_force_y_m_s2"],
                  s["specific_force_z_m_s2"])  # fmt: skip
-            R = self._R_base_imu
-            self.yaw_rate_rad_s = float(R[2, 0] * w[0] + R[2, 1] * w[1] + R[2, 2] * w[2])
-            g = -(R @ f)  # apparent gravity = -specific force, in base_link
-            self.gravity_base_m_s2 += self._g_alpha * (g - self.gravity_base_m_s2)
+            R = self._R_base_imu_rows
+            r2 = R[2]
+            self.yaw_rate_rad_s = r2[0] * w[0] + r2[1] * w[1] + r2[2] * w[2]
+            # apparent gravity = -specific force, in base_link; low-passed (plain floats: a
+            # 3-vector in numpy costs more than the arithmetic)
+            a = self._g_alpha
+            g = self._gravity_base
+            for i in range(3):
+                r = R[i]
+                g[i] += a * (-(r[0] * f[0] + r[1] * f[1] + r[2] * f[2]) - g[i])
+            self.gravity_base_m_s2[:] = g
             self._last_imu_ns = now_ns
             self.new_imu.append(ImuFrame(d.stamp_ns, w, f))
         elif kind == FrameKind.LASER:

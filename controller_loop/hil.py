@@ -109,15 +109,17 @@ class RigVirtualBus(TrackedVirtualBus):
 
     def drain_nowait(self) -> list[can.Message]:
         """Every frame waiting, oldest first, without blocking (no filters are set on the
-        rig's buses, so this is ``recv(0)`` until empty minus its per-call overhead)."""
+        rig's buses, so this is ``recv(0)`` until empty minus its per-call overhead).
+
+        The frames are taken from the ``queue.Queue`` in one step under its own mutex (what
+        ``get_nowait`` does per frame, at about 2 µs each with its ``Empty`` exception)."""
         self._check_if_open()
-        out: list[can.Message] = []
-        get = self.queue.get_nowait
-        try:
-            while True:
-                out.append(get())
-        except queue.Empty:
-            return out
+        q = self.queue
+        with q.mutex:
+            out = list(q.queue)
+            q.queue.clear()
+            q.not_full.notify_all()
+        return out
 
 
 @dataclass(frozen=True)

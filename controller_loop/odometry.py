@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from waco_tools.estimation.odometry import diff_drive_increment, side_increments
-from waco_tools.geometry import planar_T
 
 F64 = NDArray[np.float64]
 
@@ -26,16 +27,21 @@ class WheelOdometry:
         self._prev_ns = 0
 
     def update(self, stamp_ns: int, wheel_angles_rad: ArrayLike) -> F64:
-        """Advance with new encoder angles; returns ``T_odom_base``."""
+        """Advance with new encoder angles; returns ``T_odom_base``.
+
+        Runs in the control tick at ``odom_rate_hz``: four angles as plain floats (numpy
+        scalars cost about 1 µs per operation at this size)."""
         q = np.asarray(wheel_angles_rad, dtype=float).reshape(4)
-        if self._prev is not None and stamp_ns > self._prev_ns:
-            dl, dr = side_increments(q - self._prev)
+        prev = self._prev
+        if prev is not None and stamp_ns > self._prev_ns:
+            d = (q - prev).tolist()
+            dl, dr = side_increments(d)
             inc = diff_drive_increment(dl, dr, self.wheel_radius_m, self.track_width_m)
-            c, s = np.cos(self.yaw_rad), np.sin(self.yaw_rad)
+            c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
             self.x_m += c * inc.dx_m - s * inc.dy_m
             self.y_m += s * inc.dx_m + c * inc.dy_m
-            self.yaw_rad = float(np.arctan2(np.sin(self.yaw_rad + inc.dyaw_rad),
-                                            np.cos(self.yaw_rad + inc.dyaw_rad)))  # fmt: skip
+            yaw = self.yaw_rad + inc.dyaw_rad
+            self.yaw_rad = math.atan2(math.sin(yaw), math.cos(yaw))
             dt = (stamp_ns - self._prev_ns) * 1e-9
             self.v_m_s = self.wheel_radius_m * 0.5 * (dl + dr) / dt
             self.omega_rad_s = inc.dyaw_rad / dt
@@ -45,4 +51,12 @@ class WheelOdometry:
 
     @property
     def T_odom_base(self) -> F64:
-        return planar_T(self.x_m, self.y_m, self.yaw_rad)
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        return np.array(
+            [
+                [c, -s, 0.0, self.x_m],
+                [s, c, 0.0, self.y_m],
+                [0.0, 0.0, 1.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )

@@ -35,6 +35,7 @@ from controller_loop.errors import CanProtocolError
 log = logging.getLogger(__name__)
 
 DBC_PATH = Path(__file__).with_name("waco.dbc")
+_MEMO_MAX = 4096  # encoded frames kept per memoized frame
 
 
 class FrameKind(StrEnum):
@@ -116,6 +117,8 @@ class _Entry:
         "expected",
         "expected_by_mux",
         "info",
+        "memo",
+        "memo_names",
         "message",
         "mux",
     )
@@ -146,6 +149,16 @@ class _Entry:
             if sig.choices:
                 self.choices[sig.name] = frozenset(int(k) for k in sig.choices)
         self.decode_bounds = tuple(checked)
+        # frames of few small integer signals (SYNC, heartbeat, NMT, requests) take few
+        # distinct values: their encoded bytes are kept, keyed by the validated values
+        small = all(
+            not s.is_float and s.scale == 1 and s.offset == 0 and s.length <= 8
+            for s in message.signals
+        )
+        self.memo: dict[tuple[float, ...], bytes] | None = (
+            {} if small and len(message.signals) <= 3 and not message.is_multiplexed() else None
+        )
+        self.memo_names = tuple(s.name for s in message.signals)
         self.mux: str | None = None
         self.expected: frozenset[str] = frozenset(s.name for s in message.signals)
         self.expected_by_mux: dict[int, frozenset[str]] = {}
@@ -273,6 +286,15 @@ class Codec:
     ) -> can.Message:
         """:meth:`encode` with the signals as a mapping (no keyword repacking)."""
         entry = self._entry(frame, node)
+        memo = entry.memo
+        if memo is not None and len(signals) == len(entry.memo_names):
+            try:
+                key = tuple([signals[name] for name in entry.memo_names])
+            except KeyError:
+                key = None
+            data = memo.get(key) if key is not None else None  # NaN never equals a key
+            if data is not None:
+                return self._message(entry.info, data, stamp_ns)
         if entry.mux is None:
             expected: frozenset[str] | None = entry.expected
         else:
@@ -298,7 +320,12 @@ class Codec:
                     f"{entry.info.name}.{name}: {signals[name]!r} not in {sorted(allowed)}"
                 )
         data = entry.message.encode(signals, scaling=True, padding=False, strict=False)
-        info = entry.info
+        if memo is not None and len(memo) < _MEMO_MAX:
+            memo[tuple([signals[name] for name in entry.memo_names])] = data
+        return self._message(entry.info, data, stamp_ns)
+
+    @staticmethod
+    def _message(info: FrameInfo, data: bytes, stamp_ns: int) -> can.Message:
         return can.Message(
             timestamp=stamp_ns * 1e-9,
             arbitration_id=info.frame_id,

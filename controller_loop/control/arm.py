@@ -164,9 +164,9 @@ class ArmController:
             return ArmCommand(ArmMode.POSITION, _as6(self.q_target))
         if mode is ArmRefMode.POSITION:
             assert position_ref_rad is not None
-            target = self._position_target(dt, position_ref_rad, velocity_ref_rad_s, ref_age_s)
-            self.q_target = target
-            return ArmCommand(ArmMode.POSITION, _as6(self.q_target))
+            values = self._position_target(dt, position_ref_rad, velocity_ref_rad_s, ref_age_s)
+            self.q_target = np.array(values)
+            return ArmCommand(ArmMode.POSITION, values)
         assert velocity_ref_rad_s is not None
         tau = self._torques(dt, q_meas_rad, v_meas_rad_s, velocity_ref_rad_s, gravity_base_m_s2)
         if tau is None:  # cannot happen with finite inputs; never send it, hold instead
@@ -175,7 +175,9 @@ class ArmController:
             return ArmCommand(ArmMode.POSITION, _as6(self.q_target))
         return ArmCommand(ArmMode.TORQUE, _as6(tau))
 
-    def _position_target(self, dt: float, q_ref: F64, v_ref: F64 | None, ref_age_s: float) -> F64:
+    def _position_target(
+        self, dt: float, q_ref: F64, v_ref: F64 | None, ref_age_s: float
+    ) -> tuple[float, float, float, float, float, float]:
         """The reference (extrapolated by v_ref over its age, at most 1 s), moved at most the
         velocity limit times dt from the last target, inside the limits. Six plain floats:
         cheaper than numpy at this size."""
@@ -190,7 +192,7 @@ class ArmController:
             step = vmax * dt
             target = min(max(target, last[i] - step), last[i] + step)
             out.append(min(max(target, self._lower[i]), self._upper[i]))
-        return np.array(out)
+        return (out[0], out[1], out[2], out[3], out[4], out[5])
 
     def _torques(self, dt: float, q: F64, qd: F64, v_in: F64, g_base: F64) -> F64 | None:
         v = _clip(v_in, -self.v_limit_rad_s, self.v_limit_rad_s)

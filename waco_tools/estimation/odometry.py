@@ -31,7 +31,10 @@ class PlanarIncrement(NamedTuple):
 
 def side_increments(delta_wheel_angles_rad: ArrayLike) -> tuple[float, float]:
     """(left, right) wheel angle increments [rad] from the four wheels (fl, fr, rl, rr)."""
-    d = np.asarray(delta_wheel_angles_rad, dtype=float).reshape(4)
+    if isinstance(delta_wheel_angles_rad, list) and len(delta_wheel_angles_rad) == 4:
+        d = delta_wheel_angles_rad  # plain floats: the control tick's cheap path
+    else:
+        d = np.asarray(delta_wheel_angles_rad, dtype=float).reshape(4).tolist()
     return 0.5 * float(d[0] + d[2]), 0.5 * float(d[1] + d[3])
 
 

@@ -122,6 +122,29 @@ def test_encode_rejects(codec: Codec, frame: str, signals: dict[str, float], mat
         codec.encode_signals(frame, None, signals)
 
 
+def test_memoized_frames_encode_like_cantools_and_still_reject_bad_values(codec: Codec) -> None:
+    """SYNC, heartbeats and NMT keep their encoded bytes: a repeat gives cantools' bytes and a
+    fresh timestamp, and a bad value is rejected also after the good ones were kept."""
+    message = codec.database.get_message_by_name("sync")
+    for counter in (1, 2, 1, 2):
+        frame = codec.encode_signals("sync", None, {"counter": counter}, stamp_ns=counter * 1000)
+        assert bytes(frame.data) == message.encode({"counter": counter}, strict=True)
+        assert frame.timestamp == pytest.approx(counter * 1e-6)
+    bad_values: list[tuple[dict[str, float], str]] = [
+        ({"counter": 0}, "outside"),
+        ({"counter": math.nan}, "not finite"),
+        ({"counter": 1, "typo": 1}, "unknown signals"),
+        ({}, "missing"),
+    ]
+    for bad, match in bad_values:
+        with pytest.raises(CanProtocolError, match=match):
+            codec.encode_signals("sync", None, bad)
+    hb = codec.encode_signals("heartbeat_tool", None, {"state": 5})
+    assert codec.encode_signals("heartbeat_tool", None, {"state": 5}).data == hb.data
+    with pytest.raises(CanProtocolError, match="not in"):
+        codec.encode_signals("heartbeat_tool", None, {"state": 3})
+
+
 def test_encode_accepts_urdf_limits_exactly_and_decode_keeps_them_valid(codec: Codec) -> None:
     lo = codec.database.get_message_by_name("arm_setpoints").get_signal_by_name("j2_position_rad")
     values: dict[str, float] = {"mode": ArmMode.POSITION}
