@@ -396,8 +396,8 @@ class Controller:
             a = self._g_alpha
             g = self._gravity_base
             for i in range(3):
-                r = R[i]
-                g[i] += a * (-(r[0] * f[0] + r[1] * f[1] + r[2] * f[2]) - g[i])
+                row = R[i]
+                g[i] += a * (-(row[0] * f[0] + row[1] * f[1] + row[2] * f[2]) - g[i])
             self.gravity_base_m_s2[:] = g
             self._last_imu_ns = now_ns
             self.new_imu.append(ImuFrame(d.stamp_ns, w, f))
