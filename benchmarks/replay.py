@@ -11,7 +11,7 @@ the shipped as-planned model, exactly as ``waco replay`` does (result log writte
 - ``baseline``: on ``--scans`` of the same scans (the pipeline's deskewed, downsampled points
   and its initial guesses, captured during the replay), plain open3d ``registration_icp``
   point-to-plane (the ``open3d`` backend of ``benchmarks/icp.py``) against our default
-  matcher, interleaved scan by scan.
+  matcher, interleaved scan by scan, each with its own preprocessing (voxels and normals).
 - ``realtime_factor``: replayed log seconds / wall seconds of the message loop (map built
   before, once: ``map_build_s``); ``realtime_factor_cpu`` uses the process CPU time instead,
   the figure to trust when other jobs load this 2-core machine. Goal >= 10x.
@@ -69,17 +69,17 @@ class _Capture:
         orig = self._orig
 
         def process(pipe: LocalizationPipeline, scan: Any) -> Any:
-            register = pipe.matcher.register
+            register = pipe.matcher.register_prepared
 
-            def recording(points: Any, T_init: Any) -> Any:
-                calls.append((np.array(points), np.array(T_init)))
-                return register(points, T_init)
+            def recording(prepared: Any, T_init: Any) -> Any:
+                calls.append((np.array(prepared.points_lidar_m), np.array(T_init)))
+                return register(prepared, T_init)
 
-            pipe.matcher.register = recording  # type: ignore[method-assign]
+            pipe.matcher.register_prepared = recording  # type: ignore[method-assign]
             try:
                 return orig(pipe, scan)
             finally:
-                del pipe.matcher.register
+                del pipe.matcher.register_prepared
 
         LocalizationPipeline._process = process  # type: ignore[method-assign]
         return self

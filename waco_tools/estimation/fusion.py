@@ -42,7 +42,7 @@ import numpy as np
 from gtsam.symbol_shorthand import B, V, X
 from numpy.typing import ArrayLike, NDArray
 from pydantic import BaseModel, ConfigDict, Field
-from scipy.stats import chi2
+from scipy.special import chdtri  # chi-square inverse survival (no scipy.stats import)
 
 from waco_tools.errors import LocalizationError
 from waco_tools.estimation.odometry import diff_drive_increment, increment_to_pose3, side_increments
@@ -249,10 +249,14 @@ class _Counters:
     update_ms: deque[float] = field(default_factory=lambda: deque(maxlen=_TIMING_WINDOW))
 
 
-def _vec(v: ArrayLike, n: int, what: str) -> F64:
+def _vec(v: ArrayLike, n: int, what: str, stamp_ns: int | None = None) -> F64:
+    """``v`` as n finite floats, else an error naming ``what`` (prefixed by the sample's
+    stamp when given: the message is only formatted on error)."""
     a = np.asarray(v, dtype=float).reshape(-1)
-    if a.shape != (n,) or not np.all(np.isfinite(a)):
-        raise LocalizationError(f"{what}: expected {n} finite values, got {np.asarray(v)!r}")
+    # one reduction: NaN or inf propagate into the sum (~5x cheaper than all(isfinite))
+    if a.shape != (n,) or not math.isfinite(float(np.add.reduce(a))):
+        where = what if stamp_ns is None else f"{what.format(stamp=stamp_ns)}"
+        raise LocalizationError(f"{where}: expected {n} finite values, got {np.asarray(v)!r}")
     return a
 
 
@@ -295,7 +299,7 @@ class Fusion:
         self._gate_chi2: float | None = (
             None
             if config.pose_gate_probability is None
-            else float(chi2.ppf(1.0 - config.pose_gate_probability, 6))
+            else float(chdtri(6, config.pose_gate_probability))
         )
         self._period_ns = round(config.keyframe_period_s * _NS)
         self._lag_ns = round(config.lag_s * _NS)
@@ -384,8 +388,8 @@ class Fusion:
     def add_imu(self, stamp_ns: int, gyro_rad_s: ArrayLike, accel_m_s2: ArrayLike) -> None:
         """One IMU sample in ``imu_link``: angular rate [rad/s], specific force [m/s^2]."""
         stamp = int(stamp_ns)
-        g = _vec(gyro_rad_s, 3, f"IMU sample at {stamp} ns: gyro")
-        a = _vec(accel_m_s2, 3, f"IMU sample at {stamp} ns: accel")
+        g = _vec(gyro_rad_s, 3, "IMU sample at {stamp} ns: gyro", stamp)
+        a = _vec(accel_m_s2, 3, "IMU sample at {stamp} ns: accel", stamp)
         prev = self._imu_stamps[-1] if self._imu_stamps else None
         if prev is not None and stamp <= prev:
             raise LocalizationError(
@@ -404,7 +408,7 @@ class Fusion:
     def add_wheel_odometry(self, stamp_ns: int, wheel_angles_rad: ArrayLike) -> None:
         """Wheel joint angles [rad] in URDF order (fl, fr, rl, rr); positive rolls forward."""
         stamp = int(stamp_ns)
-        q = _vec(wheel_angles_rad, 4, f"wheel sample at {stamp} ns")
+        q = _vec(wheel_angles_rad, 4, "wheel sample at {stamp} ns", stamp)
         if self._wheel_stamps and stamp <= self._wheel_stamps[-1]:
             raise LocalizationError(
                 f"wheel sample at {stamp} ns is not after the previous one "

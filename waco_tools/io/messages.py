@@ -325,6 +325,22 @@ def pointcloud2_points(msg: Any) -> NDArray[np.void]:
     return np.ascontiguousarray(rows).view(dtype).reshape(-1)
 
 
+def pointcloud2_xyz_t(msg: Any) -> tuple[int, F64, F64]:
+    """(header stamp [ns], points (N, 3) float64, per-point time offsets (N,) float64) of a
+    PointCloud2 with fields x, y, z and t: what localization reads, without the other fields
+    and without the float32 intermediate of :func:`pointcloud2_to_arrays`."""
+    points = pointcloud2_points(msg)
+    have = set(points.dtype.names or ())
+    missing = [n for n in ("x", "y", "z", "t") if n not in have]
+    if missing:
+        raise LogError(f"PointCloud2 lacks fields {missing} (has {sorted(have)})")
+    xyz = np.empty((len(points), 3))
+    xyz[:, 0] = points["x"]
+    xyz[:, 1] = points["y"]
+    xyz[:, 2] = points["z"]
+    return header_stamp_ns(msg), xyz, points["t"].astype(np.float64)
+
+
 def pointcloud2_to_arrays(msg: Any) -> PointCloudArrays:
     """Arrays of a PointCloud2 with fields x, y, z, intensity, ring, t (any order/offsets)."""
     points = pointcloud2_points(msg)

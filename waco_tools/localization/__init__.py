@@ -10,17 +10,50 @@ Typical use (one matcher per model, reused for every scan)::
         fuse(result.T_map_lidar, result.covariance_pose3())
 """
 
-from waco_tools.localization.backends import ICP_BACKENDS, IcpBackend
-from waco_tools.localization.config import (
-    IcpConfig,
-    IcpMapConfig,
-    QualityConfig,
-    ScanPreprocessConfig,
-)
-from waco_tools.localization.deskew import PoseInterpolator, deskew
-from waco_tools.localization.icp import IcpResult, RejectReason, ScanMatcher
-from waco_tools.localization.map import IcpMap
-from waco_tools.localization.preprocess import PreparedScan, prepare_scan
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+# lazy (PEP 562): ``import waco_tools.localization.config`` does not pull in the matcher's
+# extension modules (the replay's reader process imports only what it uses)
+_EXPORTS = {
+    "ICP_BACKENDS": "backends",
+    "IcpBackend": "backends",
+    "IcpConfig": "config",
+    "IcpMapConfig": "config",
+    "QualityConfig": "config",
+    "ScanPreprocessConfig": "config",
+    "PoseInterpolator": "deskew",
+    "deskew": "deskew",
+    "IcpResult": "icp",
+    "RejectReason": "icp",
+    "ScanMatcher": "icp",
+    "IcpMap": "map",
+    "PreparedScan": "preprocess",
+    "prepare_scan": "preprocess",
+}
+
+if TYPE_CHECKING:
+    from waco_tools.localization.backends import ICP_BACKENDS, IcpBackend
+    from waco_tools.localization.config import (
+        IcpConfig,
+        IcpMapConfig,
+        QualityConfig,
+        ScanPreprocessConfig,
+    )
+    from waco_tools.localization.deskew import PoseInterpolator, deskew
+    from waco_tools.localization.icp import IcpResult, RejectReason, ScanMatcher
+    from waco_tools.localization.map import IcpMap
+    from waco_tools.localization.preprocess import PreparedScan, prepare_scan
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+
 
 __all__ = [
     "ICP_BACKENDS",

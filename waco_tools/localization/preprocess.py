@@ -101,8 +101,6 @@ def voxel_centroids_timed(
 
 def prepare_scan(points_lidar_m: ArrayLike, config: ScanPreprocessConfig) -> PreparedScan:
     """Crop to ``[min_range_m, max_range_m]``, voxelize at ``voxel_m`` and estimate normals."""
-    import small_gicp
-
     pts = np.asarray(points_lidar_m, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] < 3:
         raise LocalizationError(f"scan must be an (N, 3) array of points, got shape {pts.shape}")
@@ -111,19 +109,27 @@ def prepare_scan(points_lidar_m: ArrayLike, config: ScanPreprocessConfig) -> Pre
     r2 = np.einsum("ij,ij->i", pts, pts)  # NaN / inf for non-finite points: cropped below
     n_invalid = int(np.count_nonzero(~np.isfinite(r2)))
     pts = pts[(r2 >= config.min_range_m**2) & (r2 <= config.max_range_m**2)]
-    empty = np.empty((0, 3))
     if len(pts) < config.normal_neighbours:
+        empty = np.empty((0, 3))
         return PreparedScan(empty, empty, n_input, n_invalid)
     centroids = voxel_centroids(pts, config.voxel_m)
-    if len(centroids) < config.normal_neighbours:
-        return PreparedScan(empty, empty, n_input, n_invalid)
-    cloud = small_gicp.PointCloud(centroids)
+    normals, ok = estimate_normals(centroids, config)
+    return PreparedScan(
+        np.ascontiguousarray(centroids[ok]), np.ascontiguousarray(normals[ok]), n_input, n_invalid
+    )
+
+
+def estimate_normals(points_m: F64, config: ScanPreprocessConfig) -> tuple[F64, NDArray[np.bool_]]:
+    """k-NN unit normals of ``points_m`` (``normal_neighbours``, small_gicp) and which of them
+    are valid (a point without enough neighbours gets none; with fewer points than k, none is)."""
+    import small_gicp
+
+    if len(points_m) < config.normal_neighbours:
+        return np.zeros((len(points_m), 3)), np.zeros(len(points_m), dtype=bool)
+    cloud = small_gicp.PointCloud(points_m)
     tree = small_gicp.KdTree(cloud, num_threads=1)
     small_gicp.estimate_normals(
         cloud, tree, num_neighbors=config.normal_neighbours, num_threads=config.num_threads
     )
     n = np.asarray(cloud.normals())[:, :3]
-    ok = np.linalg.norm(n, axis=1) > 0.5  # small_gicp writes zeros when it has too few neighbours
-    return PreparedScan(
-        np.ascontiguousarray(centroids[ok]), np.ascontiguousarray(n[ok]), n_input, n_invalid
-    )
+    return n, np.linalg.norm(n, axis=1) > 0.5  # small_gicp writes zeros without neighbours

@@ -11,13 +11,38 @@ Typical use (live or offline: the same pipeline)::
 :func:`~waco_tools.replay.run.run_replay` does a whole log (``waco replay``).
 """
 
-from waco_tools.replay.config import (
-    FirstScanConfig,
-    IcpNoiseConfig,
-    PipelineConfig,
-    load_pipeline_config,
-)
-from waco_tools.replay.pipeline import LocalizationPipeline, PipelineDiagnostics, ScanOutcome
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+# lazy (PEP 562): the reader process of waco_tools.replay.prefetch imports only what it uses
+_EXPORTS = {
+    "FirstScanConfig": "config",
+    "IcpNoiseConfig": "config",
+    "PipelineConfig": "config",
+    "load_pipeline_config": "config",
+    "LocalizationPipeline": "pipeline",
+    "PipelineDiagnostics": "pipeline",
+    "ScanOutcome": "pipeline",
+}
+
+if TYPE_CHECKING:
+    from waco_tools.replay.config import (
+        FirstScanConfig,
+        IcpNoiseConfig,
+        PipelineConfig,
+        load_pipeline_config,
+    )
+    from waco_tools.replay.pipeline import LocalizationPipeline, PipelineDiagnostics, ScanOutcome
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+
 
 __all__ = [
     "FirstScanConfig",

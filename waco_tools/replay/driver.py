@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,11 +20,11 @@ from scipy.spatial.transform import Rotation
 
 from waco_tools.errors import LogError
 from waco_tools.estimation.fusion import FusionDiagnostics
-from waco_tools.io import messages as m
 from waco_tools.io import topics
 from waco_tools.io.log import LogWriter, SensorLog
 from waco_tools.replay.messages import estimate_msg, icp_result_msg
 from waco_tools.replay.pipeline import LocalizationPipeline, PipelineDiagnostics, ScanOutcome
+from waco_tools.replay.prefetch import ImuInput, Input, JointInput, decode_inputs
 
 log = logging.getLogger(__name__)
 
@@ -50,6 +50,8 @@ class DriveOptions:
     topics: tuple[str, ...] | None = None  # default: every INPUT_TOPICS topic in the log
     rate: float | None = None  # times real time (sleeping); None: as fast as possible
     record_timing: bool = False  # ICP wall times into the messages (output not reproducible)
+    # run_replay: read, decode and downsample in a reader process (same output, faster)
+    prefetch: bool = True
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,11 +139,14 @@ def drive(
     progress: Callable[[float], None] | None = None,
     clock: Callable[[], float] = time.perf_counter,
     sleep: Callable[[float], None] = time.sleep,
+    source: Iterable[Input] | None = None,
 ) -> DriveResult:
     """Feed the log's sensor messages through ``pipeline``; write results to ``writer``.
 
     Only a :class:`SensorLog` is accepted (the ground-truth guard). ``clock`` [s] and
-    ``sleep`` pace ``options.rate`` (injectable for tests).
+    ``sleep`` pace ``options.rate`` (injectable for tests). ``source`` gives the decoded
+    inputs of the same topics and time range from elsewhere (a :class:`Prefetcher` of this
+    log); by default they are decoded here.
     """
     if not isinstance(sensor_log, SensorLog):
         raise TypeError(
@@ -173,7 +178,11 @@ def drive(
                     topics.ICP_POSE, icp_result_msg(o, record_timing=options.record_timing), log_ns
                 )
 
-    for topic, log_ns, msg in sensor_log.messages(chosen, start_ns, end_ns):
+    if source is None:
+        messages = sensor_log.messages(chosen, start_ns, end_ns)
+        source = decode_inputs(messages, sensor_log.path, cfg.icp.preprocess, cfg.deskew_time_bins)
+    for item in source:
+        log_ns = item.log_ns
         if first_log_ns is None:
             first_log_ns = log_ns
         if options.rate is not None:
@@ -181,37 +190,30 @@ def drive(
             if ahead_s > 0:
                 sleep(ahead_s)
         last_stamp_ns = log_ns
-        try:
-            if topic == topics.IMU:
-                stamp = m.header_stamp_ns(msg)
-                w, a = msg.angular_velocity, msg.linear_acceleration
-                emit(pipeline.on_imu(stamp, (w.x, w.y, w.z), (a.x, a.y, a.z)), log_ns)
-                due = last_out is None or stamp - last_out >= period_ns - period_ns // 50
-                if pipeline.initialized and due and (last_out is None or stamp > last_out):
-                    t_out = clock()
-                    with_cov = cov_period_ns is not None and (
-                        last_cov is None or stamp - last_cov >= cov_period_ns - cov_period_ns // 50
-                    )
-                    est = pipeline.estimate(stamp, with_covariance=with_cov)
-                    assert est is not None
-                    last_out = stamp
-                    if with_cov:
-                        last_cov = stamp
-                    stamps.append(stamp)
-                    poses.append(est.T_map_base)
-                    if writer is not None:
-                        writer.write(topics.ESTIMATE_POSE, estimate_msg(est), log_ns)
-                    output_s += clock() - t_out
-            elif topic == topics.JOINT_STATES:
-                js = m.joint_state_to_arrays(msg)
-                emit(
-                    pipeline.on_joint_state(js.stamp_ns, js.names, js.position, js.velocity), log_ns
+        if isinstance(item, ImuInput):
+            stamp = item.stamp_ns
+            emit(pipeline.on_imu(stamp, item.gyro_rad_s, item.accel_m_s2), log_ns)
+            due = last_out is None or stamp - last_out >= period_ns - period_ns // 50
+            if pipeline.initialized and due and (last_out is None or stamp > last_out):
+                t_out = clock()
+                with_cov = cov_period_ns is not None and (
+                    last_cov is None or stamp - last_cov >= cov_period_ns - cov_period_ns // 50
                 )
-            else:
-                cloud = m.pointcloud2_to_arrays(msg)
-                emit(pipeline.on_scan(cloud.stamp_ns, cloud.xyz_m, cloud.t_s), log_ns)
-        except LogError as err:
-            raise LogError(f"{sensor_log.path}: {topic} at {log_ns} ns: {err}") from err
+                est = pipeline.estimate(stamp, with_covariance=with_cov)
+                assert est is not None
+                last_out = stamp
+                if with_cov:
+                    last_cov = stamp
+                stamps.append(stamp)
+                poses.append(est.T_map_base)
+                if writer is not None:
+                    writer.write(topics.ESTIMATE_POSE, estimate_msg(est), log_ns)
+                output_s += clock() - t_out
+        elif isinstance(item, JointInput):
+            js = item.joints
+            emit(pipeline.on_joint_state(js.stamp_ns, js.names, js.position, js.velocity), log_ns)
+        else:
+            emit(pipeline.on_downsampled_sweep(item.sweep), log_ns)
         if progress is not None and log_ns >= next_progress:
             progress((log_ns - start_ns) / _NS)
             next_progress = log_ns + progress_step_ns

@@ -7,6 +7,7 @@ converted with :func:`waco_tools.estimation.covariance_local_to_ros`.
 
 from __future__ import annotations
 
+import math
 from typing import Any, NamedTuple
 
 import gtsam
@@ -48,16 +49,12 @@ def pose_of(T: F64) -> Pose:
     """geometry_msgs/Pose of a 4x4 transform, unit quaternion with w >= 0 (gtsam's conversion:
     ~3 us against ~0.3 ms for scipy's on single matrices, which mattered at 200 Hz)."""
     q: Any = gtsam.Rot3(np.asarray(T[:3, :3], dtype=np.float64)).toQuaternion()
-    xyzw = np.array(q.coeffs(), dtype=np.float64)  # Eigen order (x, y, z, w)
-    xyzw = xyzw / np.linalg.norm(xyzw)
-    if xyzw[3] < 0.0:
-        xyzw = -xyzw
-    x, y, z = (float(v) for v in T[:3, 3])
+    qx, qy, qz, qw = q.coeffs().tolist()  # Eigen order (x, y, z, w)
+    k = (1.0 if qw >= 0.0 else -1.0) / math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    x, y, z = T[:3, 3].tolist()
     return Pose(
         position=Point(x=x, y=y, z=z),
-        orientation=Quaternion(
-            x=float(xyzw[0]), y=float(xyzw[1]), z=float(xyzw[2]), w=float(xyzw[3])
-        ),
+        orientation=Quaternion(x=qx * k, y=qy * k, z=qz * k, w=qw * k),
     )
 
 

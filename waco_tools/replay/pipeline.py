@@ -9,7 +9,8 @@ so it can only be deskewed once the IMU covers the whole sweep: it waits in a qu
 and is processed by the ``on_imu`` call that completes its sweep. Per scan (see
 :meth:`LocalizationPipeline._process`):
 
-1. crop and voxel-downsample, keeping each voxel's mean firing time (split by sweep sector);
+1. crop and voxel-downsample, keeping each voxel's mean firing time (split by sweep sector),
+   and k-NN normals of the centroids (:mod:`waco_tools.replay.sweeps`);
 2. motion over the sweep from the fused state (IMU preintegration + wheel odometry; before
    the first fix the wheels' twist) and deskew of the centroids to the pose at the scan stamp;
 3. initial guess: the fused state at the scan stamp (before the first fix: the operator's
@@ -26,6 +27,7 @@ Samples whose stamp is not after the previous one of their stream are dropped an
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections import Counter, deque
 from collections.abc import Sequence
@@ -42,8 +44,9 @@ from waco_tools.geometry import planar_T
 from waco_tools.localization.deskew import PoseInterpolator, deskew
 from waco_tools.localization.icp import IcpResult, RejectReason, ScanMatcher
 from waco_tools.localization.map import IcpMap
-from waco_tools.localization.preprocess import voxel_centroids_timed
+from waco_tools.localization.preprocess import PreparedScan
 from waco_tools.replay.config import PipelineConfig
+from waco_tools.replay.sweeps import DownsampledSweep, downsample_sweep
 from waco_tools.robot.description import WHEEL_JOINTS, RobotDescription
 
 log = logging.getLogger(__name__)
@@ -99,6 +102,8 @@ class PipelineDiagnostics:
     dead_reckoning_s: float  # longest fused stretch without an accepted match
     icp_ms: list[float] = field(repr=False)  # per matched scan (wall, not deterministic)
     fusion_s: float = 0.0  # wall time in the fusion's add_* calls (not deterministic)
+    # of the ICP time: step 1 (downsample_sweep), in the reader process when prefetched
+    downsample_s: float = 0.0
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready counters (timings summed: ``icp_s``, ``fusion_s``)."""
@@ -108,15 +113,6 @@ class PipelineDiagnostics:
         out["fusion_updates"] = dict(sorted(self.fusion_updates.items()))
         out["out_of_order"] = dict(sorted(self.out_of_order.items()))
         return out
-
-
-@dataclass
-class _Scan:
-    stamp_ns: int
-    points_lidar_m: F64
-    time_offset_s: F64
-    end_ns: int  # stamp of the last point
-    n_invalid: int
 
 
 class LocalizationPipeline:
@@ -166,7 +162,7 @@ class LocalizationPipeline:
         self._initial_T = (
             None if initial_T_map_base is None else np.asarray(initial_T_map_base, dtype=float)
         )
-        self._queue: deque[_Scan] = deque()
+        self._queue: deque[DownsampledSweep] = deque()
         self._last_imu_ns: int | None = None
         self._last_joint_ns: int | None = None
         self._last_scan_ns: int | None = None
@@ -189,6 +185,7 @@ class LocalizationPipeline:
         self._joints = 0
         self._icp_ms: list[float] = []
         self._fusion_s = 0.0  # wall time inside the fusion's add_* / initialize calls
+        self._downsample_s = 0.0  # step 1 of the processed scans (wherever it ran)
         self._jumps = 0  # consecutive matches rejected for jumping away from the fused state
         self._relocalizations = 0
 
@@ -222,7 +219,7 @@ class LocalizationPipeline:
             return []
         g = np.asarray(gyro_rad_s, dtype=float)
         a = np.asarray(accel_m_s2, dtype=float)
-        if not (np.all(np.isfinite(g)) and np.all(np.isfinite(a))):
+        if not _finite(g, a):
             self._out_of_order["imu_non_finite"] += 1  # counted with the dropped samples
             return []
         self._last_imu_ns = stamp
@@ -250,7 +247,7 @@ class LocalizationPipeline:
             return []
         pos = np.asarray(position_rad, dtype=float)
         q = np.array([pos[index[j]] for j in self._wheel_joints])
-        if not np.all(np.isfinite(q)):
+        if not _finite(q):
             self._out_of_order["joint_states_non_finite"] += 1
             return []
         self._last_joint_ns = stamp
@@ -258,7 +255,7 @@ class LocalizationPipeline:
         vel = np.asarray(velocity_rad_s if velocity_rad_s is not None else [], dtype=float)
         if vel.size == len(names):
             w = np.array([vel[index[j]] for j in self._wheel_joints])
-            if np.all(np.isfinite(w)):
+            if _finite(w):
                 left, right = 0.5 * (w[0] + w[2]), 0.5 * (w[1] + w[3])  # fl fr rl rr
                 self._wheel_speed_m_s = 0.5 * (left + right) * self._wheel_radius_m
                 self._wheel_yaw_rate_rad_s = (
@@ -275,24 +272,26 @@ class LocalizationPipeline:
     ) -> list[ScanOutcome]:
         """A LiDAR sweep starting at ``stamp_ns``: points [lidar frame at their own firing
         time, m] and firing-time offsets from ``stamp_ns`` [s]. Queued until the IMU covers it."""
-        stamp = int(stamp_ns)
+        if not self._in_order("scans", int(stamp_ns), self._last_scan_ns):
+            return []
+        pre = self.config.icp.preprocess
+        sweep = downsample_sweep(
+            stamp_ns, points_lidar_m, time_offset_s, pre, self.config.deskew_time_bins
+        )
+        return self.on_downsampled_sweep(sweep)
+
+    def on_downsampled_sweep(self, sweep: DownsampledSweep) -> list[ScanOutcome]:
+        """:meth:`on_scan` with step 1 already done (:func:`downsample_sweep` with this
+        pipeline's ``icp.preprocess`` and ``deskew_time_bins``, e.g. in a reader process)."""
+        stamp = sweep.stamp_ns
         if not self._in_order("scans", stamp, self._last_scan_ns):
             return []
+        if sweep.error is not None:
+            raise LocalizationError(sweep.error)
         self._last_scan_ns = stamp
         self._scans += 1
-        p = np.asarray(points_lidar_m, dtype=np.float64).reshape(-1, 3)
-        t = np.asarray(time_offset_s, dtype=np.float64).reshape(-1)
-        if len(t) != len(p):
-            raise LocalizationError(f"scan at {stamp} ns: {len(p)} points but {len(t)} times")
-        finite_t = np.isfinite(t)
-        t_max = float(t[finite_t].max()) if np.any(finite_t) else 0.0
-        t = np.where(finite_t, t, 0.0)
-        bad = ~(np.all(np.isfinite(p), axis=1) & finite_t)
-        n_bad = int(np.count_nonzero(bad))
-        self._invalid += n_bad
-        if n_bad:
-            p, t = p[~bad], t[~bad]
-        self._queue.append(_Scan(stamp, p, t, stamp + round(max(t_max, 0.0) * _NS), n_bad))
+        self._invalid += sweep.n_invalid
+        self._queue.append(sweep)
         self._see(stamp)
         return self._drain()
 
@@ -346,6 +345,7 @@ class LocalizationPipeline:
             dead_reckoning_s=self._longest_gap_ns / _NS,
             icp_ms=list(self._icp_ms),
             fusion_s=self._fusion_s,
+            downsample_s=self._downsample_s,
         )
 
     # ------------------------------------------------------------------ scan processing
@@ -368,12 +368,13 @@ class LocalizationPipeline:
                 break
         return out
 
-    def _process(self, scan: _Scan) -> ScanOutcome:
+    def _process(self, scan: DownsampledSweep) -> ScanOutcome:
         """Deskew, initial guess, ICP, quality checks, fusion of one scan."""
         t0 = time.perf_counter()
         first = not self.fusion.initialized
-        # 1. crop to the matcher's range window, downsample (voxel centroids and mean times)
-        points, times = self._downsample(scan)
+        # 1. cropped to the matcher's range window, downsampled (voxel centroids and mean
+        #    times) and given normals on arrival: :func:`downsample_sweep`
+        points, times = scan.points_lidar_m, scan.time_offset_s
         # 2. motion of the lidar over the sweep from the fused state; deskew to the lidar pose
         #    at the scan stamp (before the first fix there is no motion estimate)
         if not self.config.deskew:
@@ -393,9 +394,11 @@ class LocalizationPipeline:
         matcher = self._first_matcher if first else self.matcher
         if len(points) == 0:
             self._empty += 1
-        result = matcher.register(points, T_init_base @ self._T_base_lidar)
-        time_ms = (time.perf_counter() - t0) * 1e3
+        prepared = PreparedScan(points, scan.normals_lidar, len(points), 0)
+        result = matcher.register_prepared(prepared, T_init_base @ self._T_base_lidar)
+        time_ms = scan.prepare_ms + (time.perf_counter() - t0) * 1e3
         self._icp_ms.append(time_ms)
+        self._downsample_s += scan.prepare_ms / 1e3
         self._reasons[str(result.reject_reason)] += 1
         T_map_base, cov6 = (
             result.base_pose(self._T_base_lidar)
@@ -449,28 +452,13 @@ class LocalizationPipeline:
             time_ms,
         )
 
-    def _downsample(self, scan: _Scan) -> tuple[F64, F64]:
-        """Points in the matcher's range window, as voxel centroids [lidar frame at their
-        mean time] with their mean times [s]; voxels are split by time bin so that no
-        centroid mixes the start and the end of the sweep (its seam)."""
-        pre = self.config.icp.preprocess
-        p, t = scan.points_lidar_m, scan.time_offset_s
-        r2 = np.einsum("ij,ij->i", p, p)
-        keep = (r2 >= pre.min_range_m**2) & (r2 <= pre.max_range_m**2)
-        if not np.all(keep):
-            idx = np.flatnonzero(keep)  # take() is ~3x faster than a boolean mask on (N, 3)
-            p, t = p.take(idx, axis=0), t.take(idx)
-        if len(p) == 0:
-            return p, t
-        return voxel_centroids_timed(p, t, pre.voxel_m, time_bins=self.config.deskew_time_bins)
-
     def _fused_covariance(self, cov6: F64) -> F64:
         """``scale * C + diag(floor^2)`` of :class:`~waco_tools.replay.config.IcpNoiseConfig`."""
         n = self.config.icp_noise
         floor = np.array([n.floor_sigma_rot_rad] * 3 + [n.floor_sigma_pos_m] * 3) ** 2
         return np.asarray(n.scale * cov6 + np.diag(floor))
 
-    def _sweep_motion(self, scan: _Scan) -> PoseInterpolator | None:
+    def _sweep_motion(self, scan: DownsampledSweep) -> PoseInterpolator | None:
         """``T_map_lidar(t)`` over the sweep, t in seconds from the scan stamp, interpolated
         between ``deskew_samples`` fused poses."""
         span_ns = scan.end_ns - scan.stamp_ns
@@ -485,7 +473,7 @@ class LocalizationPipeline:
             return None
         return PoseInterpolator([(s - scan.stamp_ns) / _NS for s in stamps], T)
 
-    def _odometry_motion(self, scan: _Scan) -> PoseInterpolator | None:
+    def _odometry_motion(self, scan: DownsampledSweep) -> PoseInterpolator | None:
         """``T_lidar0_lidar(t)`` over the sweep for the wheels' current (v, omega), held
         constant (a planar arc of ``base_link``); None when the base stands still."""
         v, w = self._wheel_speed_m_s, self._wheel_yaw_rate_rad_s
@@ -531,6 +519,12 @@ class LocalizationPipeline:
     def _track_dead_reckoning(self, stamp: int) -> None:
         if self._last_fix_ns is not None:
             self._longest_gap_ns = max(self._longest_gap_ns, stamp - self._last_fix_ns)
+
+
+def _finite(*arrays: F64) -> bool:
+    """Every element finite (one reduction per array: NaN or inf propagate into the sum; 5x
+    cheaper than ``np.all(np.isfinite(...))`` on the few values of an IMU or joint sample)."""
+    return all(math.isfinite(float(np.add.reduce(x, axis=None))) for x in arrays)
 
 
 def orthonormalized(T: F64) -> F64:

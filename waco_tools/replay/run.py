@@ -18,6 +18,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -36,8 +37,15 @@ from waco_tools.io.tum import write_tum
 from waco_tools.localization.map import IcpMap
 from waco_tools.model.io import load_model
 from waco_tools.replay.config import PipelineConfig
-from waco_tools.replay.driver import DriveOptions, DriveResult, drive, time_range_ns
-from waco_tools.replay.pipeline import LocalizationPipeline
+from waco_tools.replay.driver import (
+    DriveOptions,
+    DriveResult,
+    drive,
+    select_topics,
+    time_range_ns,
+)
+from waco_tools.replay.pipeline import LocalizationPipeline, PipelineDiagnostics
+from waco_tools.replay.prefetch import Prefetcher
 from waco_tools.replay.scoring import score_trajectory
 from waco_tools.robot.description import RobotDescription, load_description
 from waco_tools.scenario.loader import load_calibration
@@ -85,10 +93,15 @@ def run_replay(
     calibration = load_calibration(calibration_path) if calibration_path is not None else None
     model = load_model(model_path)
     description = load_description()
-    with LogReader(log_path) as reader:
+    with ExitStack() as stack:
+        reader = stack.enter_context(LogReader(log_path))
         sensor_log = SensorLog(reader)  # the estimators' only view of the log
         start_ns, end_ns = time_range_ns(sensor_log, options.start_s, options.end_s)
         T_init = initial_base_pose(sensor_log, description, initial_pose, start_ns)
+        prefetcher = None
+        if options.prefetch:  # started first: it imports while the map is built
+            chosen = select_topics(sensor_log, options.topics)
+            prefetcher = stack.enter_context(Prefetcher(log_path, chosen, start_ns, end_ns, cfg))
         t0 = time.perf_counter()
         icp_map = IcpMap.from_model(model, cfg.icp_map)
         map_build_s = time.perf_counter() - t0
@@ -106,13 +119,16 @@ def run_replay(
                 writer,
                 options,
                 progress=None if progress is None else (lambda s: progress(s, total_s)),
+                source=prefetcher,
             )
             _require_fix(result, log_path, model_path)
             hal = _resolve_hal(sensor_log, model, calibration, result, writer)
     output_sha256 = sha256_of(outputs.log_path)
     if outputs.tum_path is not None:
         write_tum(outputs.tum_path, result.stamps_ns, list(result.T_map_base))
-    summary = _summary(result, cfg, map_build_s, hal, output_sha256, outputs)
+    summary = _summary(
+        result, cfg, map_build_s, hal, output_sha256, outputs, prefetched=prefetcher is not None
+    )
     score = score_trajectory(log_path, result.stamps_ns, result.T_map_base, result.start_ns, end_ns)
     if score is not None:
         summary.update(score)
@@ -321,6 +337,21 @@ def degraded_modes(result: DriveResult, cfg: PipelineConfig) -> list[str]:
     return out
 
 
+def _time_split(result: DriveResult, d: PipelineDiagnostics, prefetched: bool) -> dict[str, float]:
+    """Where the message loop's wall time went. Prefetched, the reading and downsampling
+    ran in the reader process beside the loop: ``reader_downsample`` is reported, not part of
+    the loop's time, and ``wait_other`` holds the loop's waits for the reader."""
+    icp_main = d.as_dict()["icp_s"] - (d.downsample_s if prefetched else 0.0)
+    rest = result.wall_s - icp_main - d.fusion_s - result.output_s
+    split = {"icp": icp_main, "fusion": d.fusion_s, "estimate_output": result.output_s}
+    if prefetched:
+        split["wait_other"] = rest
+        split["reader_downsample"] = d.downsample_s
+    else:
+        split["read_decode_other"] = rest
+    return split
+
+
 def _stat_ms(values: list[float], q: float) -> float | None:
     return float(np.percentile(values, q)) if values else None
 
@@ -332,6 +363,8 @@ def _summary(
     hal: list[dict[str, Any]],
     output_sha256: str,
     outputs: ReplayOutputs,
+    *,
+    prefetched: bool,
 ) -> dict[str, Any]:
     d = result.pipeline
     return {
@@ -344,15 +377,8 @@ def _summary(
         "replayed_s": result.replayed_s,
         "wall_s": result.wall_s,
         "map_build_s": map_build_s,
-        "time_split_s": {  # where the message loop's wall time went
-            "icp": d.as_dict()["icp_s"],
-            "fusion": d.fusion_s,
-            "estimate_output": result.output_s,
-            "read_decode_other": result.wall_s
-            - d.as_dict()["icp_s"]
-            - d.fusion_s
-            - result.output_s,
-        },
+        "reader_process": prefetched,
+        "time_split_s": _time_split(result, d, prefetched),
         "estimates": len(result.stamps_ns),
         "output": str(outputs.log_path),
         "output_sha256": output_sha256,

@@ -19,6 +19,7 @@ from waco_tools.io import topics
 from waco_tools.io.log import LogReader
 from waco_tools.model.io import load_model, save_model
 from waco_tools.model.mesh import BuildingModel
+from waco_tools.replay.driver import DriveOptions
 from waco_tools.replay.run import ReplayOutputs, run_replay
 from waco_tools.scenario.schema import PlanarPose
 
@@ -115,6 +116,27 @@ def test_nan_and_inf_points_are_dropped_and_named(
     assert summary["degraded"] == ["invalid_points"]
     assert summary["pipeline"]["invalid_points"] == bad_total["n"] > 0
     assert summary["ape_rmse_m"] < 0.005
+
+
+@pytest.mark.parametrize("prefetch", [True, False])
+def test_an_undecodable_message_is_an_error_naming_it_in_either_reading_mode(
+    prefetch: bool, clean: Path, quick_model: Path, tmp_path: Path
+) -> None:
+    """A PointCloud2 with an unknown field type, read in the reader process or in-process:
+    the same one-line error (log, topic, log time, what is wrong), no result log."""
+    bad_at: dict[str, int] = {}
+
+    def edit(topic: str, t: int, msg: Any) -> list[tuple[str, int, Any]]:
+        if topic == topics.LIDAR_POINTS and t >= NS and not bad_at:
+            bad_at["t"] = t
+            msg.fields[0].datatype = 99
+        return [(topic, t, msg)]
+
+    log = copy_log(clean, tmp_path / "undecodable.mcap", edit=edit)
+    match = f"{log}: {topics.LIDAR_POINTS} at {bad_at.get('t', 0)} ns: .*unknown datatype 99"
+    with pytest.raises(LogError, match=match):
+        _replay(log, quick_model, tmp_path, options=DriveOptions(prefetch=prefetch))
+    assert not (tmp_path / "result.mcap").exists()
 
 
 def test_empty_scans_are_rejected_and_named(clean: Path, quick_model: Path, tmp_path: Path) -> None:

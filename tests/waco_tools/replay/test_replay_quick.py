@@ -16,7 +16,7 @@ from waco_tools.io.log import LogReader, SensorLog
 from waco_tools.localization.map import IcpMap
 from waco_tools.model.io import load_model
 from waco_tools.replay.config import PipelineConfig
-from waco_tools.replay.driver import drive
+from waco_tools.replay.driver import DriveOptions, drive
 from waco_tools.replay.messages import icp_result_to_tuple
 from waco_tools.replay.pipeline import LocalizationPipeline
 from waco_tools.replay.run import ReplayOutputs, run_replay, sha256_of
@@ -56,6 +56,24 @@ def test_two_replays_give_byte_identical_output(
     again = run_replay(quick_mcap, quick_model, ReplayOutputs(again_path))
     assert again["output_sha256"] == summary["output_sha256"] == sha256_of(outputs.log_path)
     assert again_path.read_bytes() == outputs.log_path.read_bytes()
+
+
+def test_reading_in_the_reader_process_or_in_process_gives_the_same_bytes(
+    quick_replay: Replay, quick_mcap: Path, quick_model: Path, tmp_path: Path
+) -> None:
+    """The default replay reads, decodes and downsamples in a second process; feeding the
+    pipeline in-process must give the same result log, byte for byte."""
+    summary, outputs = quick_replay
+    assert summary["reader_process"] is True
+    assert summary["time_split_s"]["reader_downsample"] > 0.0
+    inline_path = tmp_path / outputs.log_path.name
+    inline = run_replay(
+        quick_mcap, quick_model, ReplayOutputs(inline_path), options=DriveOptions(prefetch=False)
+    )
+    assert inline["reader_process"] is False
+    assert "read_decode_other" in inline["time_split_s"]
+    assert inline_path.read_bytes() == outputs.log_path.read_bytes()
+    assert inline["pipeline"]["scans_accepted"] == summary["pipeline"]["scans_accepted"]
 
 
 def test_result_log_holds_estimates_icp_results_and_the_resolved_config(
