@@ -13,8 +13,10 @@
    ``true_laser_errors``, the error the paper suspects) and the *calibrated* head (step 1's
    file). Pairing halves the simulated time against two separate runs and removes the random
    start from the comparison. Experiments are independent simulations in a process pool.
-3. The loop's log is replayed through localization (APE against ground truth) and every
-   placement is scored per head (Table I beside the paper's values, figures, report).
+3. The loop's log is replayed through localization (APE against ground truth) in the parent
+   process while the workers simulate the experiments, and every placement is scored per head
+   (Table I beside the paper's values, figures, report); each worker reads the placements of
+   its experiment's log right after simulating it.
 """
 
 from __future__ import annotations
@@ -148,13 +150,22 @@ def _simulate_unit(unit: Unit, scenario: str, out_dir: str) -> dict[str, Any]:
     path.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     sim = simulate(loaded, path, overwrite=True)
+    wall_s = round(time.perf_counter() - t0, 1)
+    # the placements of each head, read here (in parallel with the other units) rather than
+    # by the parent after the last unit: one pass over the log, no ground-truth trajectory
+    runs = None
+    if unit.heads:
+        from waco_tools.evaluation.logs import read_runs
+
+        runs = read_runs(path, [name for name, _ in unit.heads], ground_truth=False)
     return {
         "unit": unit.name,
         "log": str(path),
         "simulated_s": sim.duration_s,
-        "wall_s": round(time.perf_counter() - t0, 1),
+        "wall_s": wall_s,
         "safe_state": sim.safe_state,
         "replans": (sim.mission_report or {}).get("replans"),
+        "runs": runs,
     }
 
 
@@ -195,6 +206,16 @@ def _result(fut: concurrent.futures.Future[Any], what: str) -> Any:
         raise WacoError(f"demo {what}: {err}") from err
 
 
+UnitFutures = dict[concurrent.futures.Future[dict[str, Any]], Unit]
+
+
+def submit_units(
+    units: list[Unit], out_dir: Path, pool: concurrent.futures.ProcessPoolExecutor
+) -> UnitFutures:
+    """Queue ``units`` in ``pool`` (collect with :func:`collect_units`)."""
+    return {pool.submit(_simulate_unit, u, str(PAPER_SITE), str(out_dir)): u for u in units}
+
+
 def run_units(
     units: list[Unit],
     out_dir: Path,
@@ -202,7 +223,14 @@ def run_units(
     progress: Callable[[str], None] | None = None,
 ) -> list[dict[str, Any]]:
     """Simulate ``units`` in ``pool``; results sorted by unit name."""
-    futures = {pool.submit(_simulate_unit, u, str(PAPER_SITE), str(out_dir)): u for u in units}
+    return collect_units(submit_units(units, out_dir, pool), progress)
+
+
+def collect_units(
+    futures: UnitFutures, progress: Callable[[str], None] | None = None
+) -> list[dict[str, Any]]:
+    """Results of :func:`submit_units` as they finish; sorted by unit name."""
+    units = list(futures.values())
     results: list[dict[str, Any]] = []
     for fut in concurrent.futures.as_completed(futures):
         unit = futures[fut]
@@ -215,6 +243,11 @@ def run_units(
             )
     results.sort(key=lambda r: r["unit"])
     return results
+
+
+def _without_runs(sim: dict[str, Any]) -> dict[str, Any]:
+    """A unit's result for the JSON summary (its placements are scored, not listed)."""
+    return {k: v for k, v in sim.items() if k != "runs"}
 
 
 def replay_loop(
@@ -255,14 +288,13 @@ def replay_loop(
 
 
 def evaluate_head(
-    head: str, logs: list[Path], out_dir: Path, trajectory: Any | None
+    head: str, runs: list[Any], out_dir: Path, trajectory: Any | None
 ) -> dict[str, Any]:
-    """Score every placement of ``head`` in the experiments' logs (Table I, figures, report)."""
-    from waco_tools.evaluation.logs import read_run
+    """Score every placement of ``head`` in the experiments' runs (``RunData`` of that head:
+    Table I, figures, report)."""
     from waco_tools.evaluation.placement import evaluate_placements
     from waco_tools.evaluation.report import build_report, summary_dict, write_report
 
-    runs = [read_run(p, head=head) for p in logs]
     placements = [pl for r in runs for pl in r.placements]
     failed = [(r.path.stem, d, why) for r in runs for d, why in r.failed]
     ev = evaluate_placements(placements) if placements else None
@@ -304,16 +336,27 @@ def run_demo(
         say(f"calibration: {calib['wall_s']:.0f} s, beam direction errors [deg] {errs}")
         heads = {"uncalibrated": NOMINAL_CALIBRATION, "calibrated": Path(calib["calibration"])}
         units = plan_units(mode, heads, seed)
-        sims = run_units(units, out_dir, pool, say)
-        loop_sim = None if loop_future is None else _result(loop_future, "loop")
+        futures = submit_units(units, out_dir, pool)
+        replay = None
+        loop_sim = None
+        if loop_future is not None:
+            # localization does not depend on the head: one replay scores it (the loop drives
+            # most); run here while the workers simulate the experiments
+            loop_sim = _result(loop_future, "loop")
+            say(f"replaying {Path(loop_sim['log']).name} through localization ...")
+            replay = replay_loop(Path(loop_sim["log"]), out_dir, heads["calibrated"])
+        sims = collect_units(futures, say)
     out["calibration"] = calib
-    out["simulations"] = sims + ([] if loop_sim is None else [loop_sim])
-    logs = [Path(sim["log"]) for sim in sims]
-    # localization does not depend on the head: one replay scores it (the loop drives most)
-    replayed = loop_sim or max(sims, key=lambda r: float(r["simulated_s"]))
-    say(f"replaying {Path(replayed['log']).name} through localization ...")
-    head = None if loop_sim is not None else "calibrated"  # the dot units are paired
-    replay = replay_loop(Path(replayed["log"]), out_dir, heads["calibrated"], head)
+    out["simulations"] = [_without_runs(sim) for sim in sims] + (
+        [] if loop_sim is None else [_without_runs(loop_sim)]
+    )
+    if replay is None:  # no loop (quick mode): the longest experiment, one of its heads
+        replayed = max(sims, key=lambda r: float(r["simulated_s"]))
+        say(f"replaying {Path(replayed['log']).name} through localization ...")
+        replay = replay_loop(Path(replayed["log"]), out_dir, heads["calibrated"], "calibrated")
+    else:
+        assert loop_sim is not None
+        replayed = loop_sim
     trajectory = replay.pop("trajectory_evaluation")
     replay["replans"] = replayed.get("replans")
     out["replay"] = replay
@@ -321,7 +364,7 @@ def run_demo(
         out["loop"] = replay
     for head in HEADS:
         say(f"evaluating the {head} head ...")
-        out[head] = evaluate_head(head, logs, out_dir, trajectory)
+        out[head] = evaluate_head(head, [sim["runs"][head] for sim in sims], out_dir, trajectory)
     out["total_station_floor_mm"] = total_station_floor_mm()
     out["locations"] = out["calibrated"]["locations"]
     out["ape_rmse_m"] = out["calibrated"]["ape_rmse_m"]

@@ -9,6 +9,7 @@ from replay results (``/estimate/base_pose``).
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,32 +66,58 @@ def read_run(path: str | Path, head: str | None = None) -> RunData:
     different heads must not be mixed in one table); failures reported before the heads were
     told apart (empty ``head``) count for every head.
     """
+    return read_runs(path, [head])[head]
+
+
+def read_runs(
+    path: str | Path, heads: Sequence[str | None], *, ground_truth: bool = True
+) -> dict[str | None, RunData]:
+    """:func:`read_run` for each of ``heads`` from one pass over the log; with
+    ``ground_truth=False`` the ground-truth trajectory is not read (``None``)."""
     path = Path(path)
-    tasks: dict[str, Any] = {}
-    status: dict[int, Any] = {}
-    station: dict[int, F64] = {}
-    gt_stamps: list[int] = []
-    gt_poses: list[F64] = []
+    log = _read_log(path, ground_truth)
+    return {head: _run_of(path, log, head) for head in heads}
+
+
+@dataclass
+class _LogContents:
+    tasks: dict[str, Any] = field(default_factory=dict)
+    status: dict[int, Any] = field(default_factory=dict)
+    station: dict[int, F64] = field(default_factory=dict)
+    gt_stamps: list[int] = field(default_factory=list)
+    gt_poses: list[F64] = field(default_factory=list)
+    metadata: dict[str, str] = field(default_factory=dict)
+
+
+def _read_log(path: Path, ground_truth: bool) -> _LogContents:
+    out = _LogContents()
     with LogReader(path) as reader:
         available = set(reader.topics())
         if topics.TASKS not in available:
             raise EvaluationError(f"{path}: no {topics.TASKS} topic: not a waco run log")
-        wanted = [t for t in (topics.TASKS, topics.TASK_STATUS, topics.GT_TOTAL_STATION,
-                              topics.GT_BASE_POSE) if t in available]  # fmt: skip
+        candidates = (topics.TASKS, topics.TASK_STATUS, topics.GT_TOTAL_STATION) + (
+            (topics.GT_BASE_POSE,) if ground_truth else ()
+        )
+        wanted = [t for t in candidates if t in available]
         for topic, _stamp_ns, msg in reader.messages(wanted):
             if topic == topics.TASKS:
                 for t in m.task_array_to_list(msg):
-                    tasks[t.task_id] = t
+                    out.tasks[t.task_id] = t
             elif topic == topics.TASK_STATUS:
-                status[m.header_stamp_ns(msg)] = msg
+                out.status[m.header_stamp_ns(msg)] = msg
             elif topic == topics.GT_TOTAL_STATION:
                 p = m.point_stamped_to_array(msg)
-                station[p.stamp_ns] = p.p_m
+                out.station[p.stamp_ns] = p.p_m
             else:
                 pose = m.pose_stamped_to_T(msg)
-                gt_stamps.append(pose.stamp_ns)
-                gt_poses.append(pose.T_frame_body)
-        metadata = reader.metadata()
+                out.gt_stamps.append(pose.stamp_ns)
+                out.gt_poses.append(pose.T_frame_body)
+        out.metadata = reader.metadata()
+    return out
+
+
+def _run_of(path: Path, log: _LogContents, head: str | None) -> RunData:
+    tasks, status, station = log.tasks, log.status, log.station
     placements: list[Placement] = []
     failed: list[tuple[str, str]] = []
     repeats: dict[str, int] = defaultdict(int)
@@ -141,8 +168,8 @@ def read_run(path: str | Path, head: str | None = None) -> RunData:
         path=path,
         placements=tuple(placements),
         failed=tuple(failed),
-        ground_truth=_trajectory(gt_stamps, gt_poses, "ground truth"),
-        metadata=metadata,
+        ground_truth=_trajectory(log.gt_stamps, log.gt_poses, "ground truth"),
+        metadata=log.metadata,
         heads=heads,
     )
 
