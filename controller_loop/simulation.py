@@ -300,8 +300,12 @@ def simulate(
     faults: FaultConfig | None = None,
     controller_config: ControllerConfig | None = None,
     mission_options: dict[str, Any] | None = None,
+    can_log: bool = True,
 ) -> SimulationSummary:
     """Run ``loaded``'s mission through the control loop over virtual CAN and record it.
+
+    The raw CAN traffic goes to ``LOG.can.blf`` beside the log unless ``can_log`` is False
+    (python-can's BLF writer costs about 8 µs per frame, some 5 % of a simulation).
 
     ``duration_s`` defaults to the mission's duration hint (else the scenario's
     ``duration_s``); without an explicit duration the run also ends when the mission reports
@@ -325,8 +329,8 @@ def simulate(
     if not np.isfinite(duration) or duration <= 0:
         raise LoopError(f"duration must be > 0 s, got {duration}")
     out_path = Path(out_path)
-    blf = can_log_path(out_path)
-    if blf.exists() and not overwrite:
+    blf = can_log_path(out_path) if can_log else None
+    if blf is not None and blf.exists() and not overwrite:
         raise LogError(f"{blf}: exists already (use --overwrite to replace it)")
     t_wall0 = time.perf_counter()
     models = build_models(loaded)
@@ -391,7 +395,7 @@ def simulate(
         mission=loaded.spec.mission.kind,
         clock=clock,
         safe_state=safe,
-        can_log=str(blf),
+        can_log=None if blf is None else str(blf),
         tasks=hooks.placements if has_dots else None,
         mission_s=(
             round(finished_ns * 1e-9 if finished_ns is not None else simulated_s, 3)

@@ -84,7 +84,7 @@ def run_calibration(out_dir: Path, mode: Mode, scenario: Path = PAPER_SITE) -> d
     loaded = dataclasses.replace(loaded, spec=spec)
     log_path = out_dir / "calibration_run.mcap"
     t0 = time.perf_counter()
-    sim = simulate(loaded, log_path, overwrite=True)
+    sim = simulate(loaded, log_path, overwrite=True, can_log=False)
     with LogReader(log_path) as reader:
         result = calibrate_log(SensorLog(reader), load_model(PAPER_SITE_MODEL), loaded.calibration)
     cal_path = out_dir / "calibration" / "paper_site.yaml"
@@ -149,7 +149,7 @@ def _simulate_unit(unit: Unit, scenario: str, out_dir: str) -> dict[str, Any]:
     path = Path(out_dir) / "runs" / f"{unit.name}.mcap"
     path.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    sim = simulate(loaded, path, overwrite=True)
+    sim = simulate(loaded, path, overwrite=True, can_log=False)  # nobody reads it here
     wall_s = round(time.perf_counter() - t0, 1)
     # the placements of each head, read here (in parallel with the other units) rather than
     # by the parent after the last unit: one pass over the log, no ground-truth trajectory

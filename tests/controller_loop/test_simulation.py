@@ -143,6 +143,10 @@ def test_cli_simulate_then_info(tmp_path: Path, quick_scenario_path: Path) -> No
     assert "/lidar/points" in info.stdout
     again = subprocess.run([*cmd, "--out", str(out)], check=False, capture_output=True, text=True)
     assert again.returncode == 2 and "exists already" in again.stderr
+    bare, bare_json = tmp_path / "bare.mcap", tmp_path / "bare.json"
+    subprocess.run([*cmd, "--out", str(bare), "--json", str(bare_json), "--no-can-log"], check=True)
+    assert json.loads(bare_json.read_text())["can_log"] is None
+    assert bare.exists() and not can_log_path(bare).exists()
     assert "Traceback" not in again.stderr
     bad_cmd = [str(waco), "simulate", str(tmp_path / "nope.yaml"), "--out", "y.mcap"]
     bad = subprocess.run(bad_cmd, check=False, capture_output=True, text=True)

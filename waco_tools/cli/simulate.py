@@ -45,6 +45,12 @@ import click
     default=None,
     help="Write a machine-readable summary here.",
 )
+@click.option(
+    "--can-log/--no-can-log",
+    default=True,
+    show_default=True,
+    help="Write the raw CAN traffic beside the log as LOG.can.blf.",
+)
 @click.option("--overwrite", is_flag=True, help="Replace an existing log.")
 def simulate(
     scenario: Path,
@@ -54,12 +60,13 @@ def simulate(
     mission_kind: str | None,
     clock: str,
     json_path: Path | None,
+    can_log: bool,
     overwrite: bool,
 ) -> None:
     """Simulate SCENARIO (a scenario YAML) and record the run as ROS 2 messages in MCAP.
 
     The mission drives the robot through the control loop over virtual CAN; the raw CAN
-    traffic is written beside the log as LOG.can.blf.
+    traffic is written beside the log as LOG.can.blf (unless --no-can-log).
     """
     from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
@@ -73,7 +80,7 @@ def simulate(
     loaded = load_scenario(scenario, seed=seed)
     if mission_kind is not None:
         loaded = with_mission_kind(loaded, mission_kind)
-    for path in (out_path, can_log_path(out_path)):
+    for path in (out_path, *([can_log_path(out_path)] if can_log else [])):
         if path.exists() and not overwrite:
             raise LogError(f"{path}: exists already (use --overwrite to replace it)")
     total = duration_s if duration_s is not None else loaded.spec.duration_s
@@ -89,6 +96,7 @@ def simulate(
             overwrite=overwrite,
             progress=lambda t: bar.update(task, completed=t),
             clock="realtime" if clock == "realtime" else "lockstep",
+            can_log=can_log,
         )
     data = summary.as_dict()
     data["log"] = str(out_path)
