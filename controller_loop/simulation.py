@@ -305,7 +305,7 @@ def simulate(
     """Run ``loaded``'s mission through the control loop over virtual CAN and record it.
 
     The raw CAN traffic goes to ``LOG.can.blf`` beside the log unless ``can_log`` is False
-    (python-can's BLF writer costs about 8 µs per frame, some 5 % of a simulation).
+    (python-can's BLF writer takes about 4 µs per frame, ~14k frames per simulated second).
 
     ``duration_s`` defaults to the mission's duration hint (else the scenario's
     ``duration_s``); without an explicit duration the run also ends when the mission reports
