@@ -16,7 +16,9 @@ the shipped as-planned model, exactly as ``waco replay`` does (result log writte
   before, once: ``map_build_s``); ``realtime_factor_cpu`` uses the process CPU time instead,
   the figure to trust when other jobs load this 2-core machine. Goal >= 10x.
 - ``time_split_s``: where the loop's time goes (ICP per scan, fusion calls, fused estimate
-  output, the rest: reading and decoding messages).
+  output, the rest); the log is read, decoded and downsampled in the replay's reader process
+  beside the loop: ``reader_downsample`` is that process's downsampling and normals (not part
+  of the loop's time), ``wait_other`` the loop's unpickling, waiting and bookkeeping.
 - accuracy: APE of the fused trajectory against the simulator's ground truth.
 
     .venv/bin/python benchmarks/replay.py [--log PAPER.mcap] [--scans N] [--json PATH]

@@ -43,6 +43,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PAPER_SITE = ROOT / "datasets" / "scenarios" / "paper_site.yaml"
 PAPER_SITE_MODEL = ROOT / "datasets" / "models" / "paper_site_as_planned.obj"
 
+HalRoutine = Literal["paper", "planned"]
 Mode = Literal["quick", "default", "full"]
 
 # where the robot stands for the calibration routine: facing the south-west corner of the hall,
@@ -65,6 +66,7 @@ class Unit:
     dot_ids: tuple[str, ...] = ()
     start_pose: tuple[float, float, float] | None = None  # x, y, yaw_deg
     loops: int = 0
+    hal_routine: HalRoutine = "paper"
 
 
 def run_calibration(out_dir: Path, mode: Mode, scenario: Path = PAPER_SITE) -> dict[str, Any]:
@@ -140,6 +142,7 @@ def _simulate_unit(unit: Unit, scenario: str, out_dir: str) -> dict[str, Any]:
         start_pose=unit.start_pose,
         loop=unit.loops > 0,
         heads=dict(unit.heads),
+        hal_routine=unit.hal_routine,
     )
     if unit.loops > 1:
         mission = loaded.spec.mission.model_copy(update={"loops": unit.loops})
@@ -169,7 +172,9 @@ def _simulate_unit(unit: Unit, scenario: str, out_dir: str) -> dict[str, Any]:
     }
 
 
-def plan_units(mode: Mode, heads: dict[str, Path], seed: int) -> list[Unit]:
+def plan_units(
+    mode: Mode, heads: dict[str, Path], seed: int, hal_routine: HalRoutine = "paper"
+) -> list[Unit]:
     """The experiments: one paired unit per dot (random start) over ``heads``."""
     from controller_loop.missions.experiment import random_start_poses
     from waco_tools.scenario.loader import load_scenario
@@ -183,7 +188,14 @@ def plan_units(mode: Mode, heads: dict[str, Path], seed: int) -> list[Unit]:
     starts = random_start_poses(loaded, dots, rng)
     pairs = tuple((name, str(path)) for name, path in heads.items())
     return [
-        Unit(d.dot_id, seed + i, pairs, dot_ids=(d.dot_id,), start_pose=starts[i])
+        Unit(
+            d.dot_id,
+            seed + i,
+            pairs,
+            dot_ids=(d.dot_id,),
+            start_pose=starts[i],
+            hal_routine=hal_routine,
+        )
         for i, d in enumerate(dots)
     ]
 
@@ -314,20 +326,27 @@ def run_demo(
     *,
     workers: int = 2,
     seed: int = 2019,
+    hal_routine: HalRoutine = "paper",
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
-    """Run the whole demo into ``out_dir``; returns the JSON summary (also ``demo.json``)."""
+    """Run the whole demo into ``out_dir``; returns the JSON summary (also ``demo.json``).
+
+    ``hal_routine``: the experiments' HAL routine, the paper's (the task's head roll, six
+    poses) or waco's planned one (:func:`waco_tools.hal.planning.plan_hal`: the roll whose
+    references keep the predicted error smallest)."""
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     say = progress or (lambda _msg: None)
-    out: dict[str, Any] = {"mode": mode, "seed": seed, "workers": workers}
+    out: dict[str, Any] = {
+        "mode": mode, "seed": seed, "workers": workers, "hal_routine": hal_routine,
+    }  # fmt: skip
     with _pool(workers) as pool:
         say(f"calibration routine ({CALIBRATION_POSES[mode]} poses) ...")
         calib_future = pool.submit(run_calibration, out_dir, mode)
         loop_future = None
         if LOOPS[mode]:
             say(f"A -> B -> C loop x{LOOPS[mode]} with an obstacle dropped on the path ...")
-            loop_unit = Unit("loop", seed + 1000, loops=LOOPS[mode])
+            loop_unit = Unit("loop", seed + 1000, loops=LOOPS[mode], hal_routine=hal_routine)
             loop_future = pool.submit(_simulate_unit, loop_unit, str(PAPER_SITE), str(out_dir))
         calib = _result(calib_future, "calibration")
         errs = ", ".join(
@@ -335,7 +354,7 @@ def run_demo(
         )
         say(f"calibration: {calib['wall_s']:.0f} s, beam direction errors [deg] {errs}")
         heads = {"uncalibrated": NOMINAL_CALIBRATION, "calibrated": Path(calib["calibration"])}
-        units = plan_units(mode, heads, seed)
+        units = plan_units(mode, heads, seed, hal_routine)
         futures = submit_units(units, out_dir, pool)
         replay = None
         loop_sim = None

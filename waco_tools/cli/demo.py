@@ -55,6 +55,14 @@ def _table(title: str, summary: dict[str, Any]) -> list[str]:
     is_flag=True,
     help="The paper's 30 experiments: 27 dots and 3 A->B->C loops; 40 calibration poses.",
 )
+@click.option(
+    "--hal-routine",
+    type=click.Choice(["paper", "planned"]),
+    default="paper",
+    show_default=True,
+    help="The experiments' HAL routine: the paper's (the task's head roll) or waco's planned "
+    "one (the head roll with the smallest predicted error).",
+)
 @click.option("--workers", type=int, default=2, show_default=True, help="Simulation processes.")
 @click.option("--seed", type=int, default=2019, show_default=True)
 @click.option(
@@ -65,11 +73,17 @@ def _table(title: str, summary: dict[str, Any]) -> list[str]:
     help="Write the machine-readable summary here.",
 )
 def demo(
-    out_dir: Path, quick: bool, full: bool, workers: int, seed: int, json_path: Path | None
+    out_dir: Path,
+    quick: bool,
+    full: bool,
+    hal_routine: str,
+    workers: int,
+    seed: int,
+    json_path: Path | None,
 ) -> None:
     """Reproduce the paper's experiment: Table I with the uncalibrated and the calibrated head."""
     from waco_tools.cli.common import write_json_atomic
-    from waco_tools.demo import Mode, run_demo
+    from waco_tools.demo import HalRoutine, Mode, run_demo
     from waco_tools.errors import WacoError
 
     if quick and full:
@@ -77,8 +91,11 @@ def demo(
     if workers < 1:
         raise WacoError(f"--workers must be >= 1, got {workers}")
     mode: Mode = "quick" if quick else "full" if full else "default"
-    result = run_demo(out_dir, mode, workers=workers, seed=seed,
+    routine: HalRoutine = "planned" if hal_routine == "planned" else "paper"
+    result = run_demo(out_dir, mode, workers=workers, seed=seed, hal_routine=routine,
                       progress=lambda msg: click.echo(f"demo: {msg}", err=True))  # fmt: skip
+    if routine == "planned":
+        click.echo("HAL routine: waco's planned one (not the paper's)")
     lines = _table(
         "Uncalibrated sensor head (the injected extrinsic error)", result["uncalibrated"]
     )

@@ -231,6 +231,32 @@ def test_one_dot_hal_removes_the_localization_error(quick: LoadedScenario) -> No
     assert res.status == "placed" and set(res.phase_s) >= {"navigate", "approach", "hal"}
 
 
+@pytest.mark.parametrize("routine", ["paper", "planned"])
+def test_the_planned_hal_routine_searches_the_head_roll_and_removes_the_error(
+    routine: str, quick: LoadedScenario, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``hal_routine='planned'`` plans the routine over every candidate head roll (the paper's
+    routine: the task's roll only) and the dot still lands within 2 mm despite the error."""
+    from controller_loop.missions import manager
+
+    searched: list[tuple[float, ...]] = []
+    real = manager.plan_hal
+
+    def recording(*args: Any, **kwargs: Any) -> Any:
+        searched.append(tuple(args[3].rolls_deg))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(manager, "plan_hal", recording)
+    robot = IdealRobot(quick, QUICK_START, bias_m=(0.015, -0.010))
+    run = run_mission(_unit(quick, ["T1.0"], QUICK_START, hal_routine=routine), robot)
+    assert run.states() == STATES
+    commanded = next(t for t in task_poses(quick) if t.dot_id == "T1.0").position_m
+    assert np.linalg.norm(run.placed["T1.0"] - commanded) < 0.002
+    assert searched, "the routine was not planned"
+    assert all(len(r) == 1 for r in searched) == (routine == "paper")
+    assert all(len(r) > 10 for r in searched) == (routine == "planned")
+
+
 def test_without_hal_the_error_would_remain(
     quick: LoadedScenario, monkeypatch: pytest.MonkeyPatch
 ) -> None:
