@@ -16,15 +16,21 @@ from typing import Any
 import numpy as np
 
 
-def run(mode: str = "default") -> dict[str, Any]:
+def run(mode: str = "default", hal_routine: str = "paper") -> dict[str, Any]:
     from waco_tools.demo import run_demo
 
     with tempfile.TemporaryDirectory(prefix="waco_bench_demo_") as tmp:
-        res = run_demo(Path(tmp) / "demo", mode, workers=2)  # type: ignore[arg-type]
+        res = run_demo(
+            Path(tmp) / "demo",
+            mode,  # type: ignore[arg-type]
+            workers=2,
+            hal_routine=hal_routine,  # type: ignore[arg-type]
+        )
     sims = [s for s in res["simulations"] if s["unit"] != "loop"]
     loop = next((s for s in res["simulations"] if s["unit"] == "loop"), None)
     out: dict[str, Any] = {
         "mode": mode,
+        "hal_routine": hal_routine,
         "wall_s": res["wall_s"],
         "units": len(sims),
         "unit_simulated_s_median": float(np.median([s["simulated_s"] for s in sims])),

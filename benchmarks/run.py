@@ -33,6 +33,7 @@ BENCHMARKS: list[tuple[str, str]] = [
     ("benchmarks.replay", "Replay (issue 5)"),
     ("benchmarks.hal", "HAL and calibration (issue 6)"),
     ("benchmarks.demo", "Paper experiment (issue 7)"),
+    ("benchmarks.demo_planned", "Paper experiment with waco's HAL planner (issue 7)"),
 ]
 
 # (module, flattened key, comparison, goal, what) — the issues' targets
@@ -67,6 +68,13 @@ TARGETS: list[tuple[str, str, str, float, str]] = [
     *[
         ("benchmarks.demo", f"calibrated.{loc}.{key}", "<=", goal,
          f"issue 7: calibrated head, {loc}, {what} [mm]")
+        for loc in "ABC"
+        for key, goal, what in (("mean_abs_mm", 2.0, "mean absolute"),
+                                ("mean_rel_mm", 1.0, "mean relative"))
+    ],
+    *[
+        ("benchmarks.demo_planned", f"calibrated.{loc}.{key}", "<=", goal,
+         f"issue 7: calibrated head, planned HAL routine, {loc}, {what} [mm]")
         for loc in "ABC"
         for key, goal, what in (("mean_abs_mm", 2.0, "mean absolute"),
                                 ("mean_rel_mm", 1.0, "mean relative"))
