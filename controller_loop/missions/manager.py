@@ -809,11 +809,16 @@ class Manager:
             return
         self._last_replan_ns = self._t_ns
         goal_xy, goal_yaw = self._nav_goal()
+        self._replan(
+            pose, goal_xy, goal_yaw, f"collision predicted at ({hit[0]:.2f}, {hit[1]:.2f})"
+        )
+
+    def _replan(self, pose: F64, goal_xy: F64, goal_yaw: float, why: str) -> None:
+        """Plan from ``pose`` to the goal again and follow the new path (event: ``why``)."""
         plan = self._plan_from(pose, goal_xy, goal_yaw)
         self.replans += 1
         self.timings["rrt_s"].append(plan.planning_time_s)
-        why = f"replanned: collision predicted at ({hit[0]:.2f}, {hit[1]:.2f})"
-        self._state_event(Phase.NAVIGATE, Phase.NAVIGATE, f"{self._goal_name()}: {why}")
+        self._state_event(Phase.NAVIGATE, Phase.NAVIGATE, f"{self._goal_name()}: replanned: {why}")
         self._follow(plan.path, "replanned")
 
     def _navigate(self, state: RobotState) -> References:
@@ -855,12 +860,8 @@ class Manager:
                 raise _GoalFailedError(f"navigation: stopped {dist:.2f} m from the goal")
             self._end_replans += 1
             self._nav_still_since = None
-            res = self._plan_from(pose, goal_xy, goal_yaw)
-            self.replans += 1
-            self.timings["rrt_s"].append(res.planning_time_s)
-            why = f"replanned: stopped {dist:.2f} m / {np.rad2deg(dyaw):.0f} deg from the goal"
-            self._state_event(Phase.NAVIGATE, Phase.NAVIGATE, f"{self._goal_name()}: {why}")
-            self._follow(res.path, "replanned")
+            why = f"stopped {dist:.2f} m / {np.rad2deg(dyaw):.0f} deg from the goal"
+            self._replan(pose, goal_xy, goal_yaw, why)
         dt = 0.0 if self._last_update_ns is None else (self._t_ns - self._last_update_ns) / _NS
         self._last_update_ns = self._t_ns
         t_ref = self._clock.update(pose, dt)

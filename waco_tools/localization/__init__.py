@@ -12,8 +12,9 @@ Typical use (one matcher per model, reused for every scan)::
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from waco_tools.lazy import lazy_getattr
 
 # lazy (PEP 562): ``import waco_tools.localization.config`` does not pull in the matcher's
 # extension modules (the replay's reader process imports only what it uses)
@@ -48,12 +49,7 @@ if TYPE_CHECKING:
     from waco_tools.localization.preprocess import PreparedScan, prepare_scan
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
-
+__getattr__ = lazy_getattr(__name__, _EXPORTS)
 
 __all__ = [
     "ICP_BACKENDS",

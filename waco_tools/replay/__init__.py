@@ -13,8 +13,9 @@ Typical use (live or offline: the same pipeline)::
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from waco_tools.lazy import lazy_getattr
 
 # lazy (PEP 562): the reader process of waco_tools.replay.prefetch imports only what it uses
 _EXPORTS = {
@@ -37,12 +38,7 @@ if TYPE_CHECKING:
     from waco_tools.replay.pipeline import LocalizationPipeline, PipelineDiagnostics, ScanOutcome
 
 
-def __getattr__(name: str) -> Any:
-    module = _EXPORTS.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
-
+__getattr__ = lazy_getattr(__name__, _EXPORTS)
 
 __all__ = [
     "FirstScanConfig",

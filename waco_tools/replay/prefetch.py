@@ -22,7 +22,6 @@ import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
-from types import TracebackType
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from waco_tools.errors import LogError
@@ -127,9 +126,9 @@ def _reader_main() -> None:
 
 class Prefetcher:
     """Inputs of ``path`` (``chosen`` topics, log times ``[start_ns, end_ns)``) decoded and
-    downsampled for ``config`` in a reader process; iterate once. Use as a context manager
-    (the process is stopped on exit, also on error). Start it early: the process needs about
-    a second to import its modules.
+    downsampled for ``config`` in a reader process; iterate once, then :meth:`close` it (e.g.
+    with ``contextlib.closing``: the process is stopped, also on error). Start it early: the
+    process needs about a second to import its modules.
 
     The process is ``python -m waco_tools.replay.prefetch`` (not ``multiprocessing``, whose
     ``spawn`` re-runs the caller's main script); batches come back through its stdout pipe,
@@ -188,17 +187,6 @@ class Prefetcher:
             self._process.kill()
         self._process.wait()
         self._out.close()
-
-    def __enter__(self) -> Prefetcher:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        self.close()
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from contextlib import ExitStack
+from contextlib import ExitStack, closing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -101,7 +101,9 @@ def run_replay(
         prefetcher = None
         if options.prefetch:  # started first: it imports while the map is built
             chosen = select_topics(sensor_log, options.topics)
-            prefetcher = stack.enter_context(Prefetcher(log_path, chosen, start_ns, end_ns, cfg))
+            prefetcher = stack.enter_context(
+                closing(Prefetcher(log_path, chosen, start_ns, end_ns, cfg))
+            )
         t0 = time.perf_counter()
         icp_map = IcpMap.from_model(model, cfg.icp_map)
         map_build_s = time.perf_counter() - t0
