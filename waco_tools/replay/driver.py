@@ -210,8 +210,10 @@ def drive(
                     writer.write(topics.ESTIMATE_POSE, estimate_msg(est), log_ns)
                 output_s += clock() - t_out
         elif isinstance(item, JointInput):
-            js = item.joints
-            emit(pipeline.on_joint_state(js.stamp_ns, js.names, js.position, js.velocity), log_ns)
+            joints = pipeline.on_joint_state(
+                item.stamp_ns, item.names, item.position_rad, item.velocity_rad_s
+            )
+            emit(joints, log_ns)
         else:
             emit(pipeline.on_downsampled_sweep(item.sweep), log_ns)
         if progress is not None and log_ns >= next_progress:

@@ -165,6 +165,8 @@ class LocalizationPipeline:
         self._queue: deque[DownsampledSweep] = deque()
         self._last_imu_ns: int | None = None
         self._last_joint_ns: int | None = None
+        self._joint_names: tuple[str, ...] | None = None  # of the last joint state
+        self._wheel_index: list[int] | None = None  # the wheels' places in it
         self._last_scan_ns: int | None = None
         self._newest_ns: int | None = None  # newest stamp of any input
         self._wheel_speed_m_s = 0.0  # forward speed from the wheel joint velocities
@@ -240,13 +242,22 @@ class LocalizationPipeline:
     ) -> list[ScanOutcome]:
         """Joint readings by name; the four wheel angles feed the wheel odometry."""
         stamp = int(stamp_ns)
-        index = {n: i for i, n in enumerate(names)}
-        if any(j not in index for j in self._wheel_joints):
+        names = tuple(names)
+        if names != self._joint_names:  # the wheels' places in the list, kept while it repeats
+            index = {n: i for i, n in enumerate(names)}
+            self._joint_names = names
+            self._wheel_index = (
+                [index[j] for j in self._wheel_joints]
+                if all(j in index for j in self._wheel_joints)
+                else None
+            )
+        wheels = self._wheel_index
+        if wheels is None:
             return []  # e.g. an arm-only joint state
         if not self._in_order("joint_states", stamp, self._last_joint_ns):
             return []
         pos = np.asarray(position_rad, dtype=float)
-        q = np.array([pos[index[j]] for j in self._wheel_joints])
+        q = pos[wheels]
         if not _finite(q):
             self._out_of_order["joint_states_non_finite"] += 1
             return []
@@ -254,7 +265,7 @@ class LocalizationPipeline:
         self._joints += 1
         vel = np.asarray(velocity_rad_s if velocity_rad_s is not None else [], dtype=float)
         if vel.size == len(names):
-            w = np.array([vel[index[j]] for j in self._wheel_joints])
+            w = vel[wheels]
             if _finite(w):
                 left, right = 0.5 * (w[0] + w[2]), 0.5 * (w[1] + w[3])  # fl fr rl rr
                 self._wheel_speed_m_s = 0.5 * (left + right) * self._wheel_radius_m

@@ -48,7 +48,10 @@ class ImuInput(NamedTuple):
 
 class JointInput(NamedTuple):
     log_ns: int
-    joints: m.JointStateArrays
+    stamp_ns: int
+    names: tuple[str, ...]
+    position_rad: tuple[float, ...]
+    velocity_rad_s: tuple[float, ...]  # empty if not reported
 
 
 class ScanInput(NamedTuple):
@@ -84,7 +87,11 @@ def decode_inputs(
                 w, a = msg.angular_velocity, msg.linear_acceleration
                 yield ImuInput(log_ns, m.header_stamp_ns(msg), (w.x, w.y, w.z), (a.x, a.y, a.z))
             elif topic == topics.JOINT_STATES:
-                yield JointInput(log_ns, m.joint_state_to_arrays(msg))
+                js = m.joint_state_to_arrays(msg)  # plain tuples pickle ~3x faster than arrays
+                yield JointInput(
+                    log_ns, js.stamp_ns, js.names, tuple(js.position.tolist()),
+                    tuple(js.velocity.tolist()),
+                )  # fmt: skip
             else:
                 stamp_ns, xyz_m, t_s = m.pointcloud2_xyz_t(msg)
                 sweep = downsample_sweep(stamp_ns, xyz_m, t_s, pre, bins)
