@@ -19,6 +19,7 @@ from waco_tools.errors import LocalizationError
 from waco_tools.geometry import inv_T
 
 F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
 
 PoseAt = Callable[[F64], F64]  # times [s] (N,) -> poses T_w_x (N, 4, 4)
 
@@ -46,12 +47,22 @@ class PoseInterpolator:
         self._translation_m = T[:, :3, 3].copy()
         rot = Rotation.from_matrix(T[:, :3, :3])
         self._R = rot.as_matrix()  # re-orthonormalised knots
-        # slerp = R_k Exp(s log(R_k^T R_k+1)): the segment rotation vectors, once
-        self._rotvec = (rot[:-1].inv() * rot[1:]).as_rotvec()
+        # slerp = R_k Exp(s log(R_k^T R_k+1)) with w_k = log(R_k^T R_k+1), K_k = [w_k]x and
+        # theta_k = |w_k|: Rodrigues, Exp(s K) = I + a(s) K + b(s) K^2 with
+        # a = sin(s theta) / theta and b = (1 - cos(s theta)) / theta^2, so
+        # R(s) = R_k + a (R_k K_k) + b (R_k K_k^2): three matrices per segment, once
+        w = (rot[:-1].inv() * rot[1:]).as_rotvec()
+        K = np.zeros((len(w), 3, 3))
+        K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
+        K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
+        R_k = self._R_start = self._R[:-1]
+        self._theta = np.sqrt(np.einsum("ij,ij->i", w, w))
+        self._RK = R_k @ K
+        self._RKK = self._RK @ K
         self._tolerance_s = float(tolerance_s)
 
-    def __call__(self, times_s: ArrayLike) -> F64:
-        """Poses (N, 4, 4) at ``times_s``."""
+    def _segments(self, times_s: ArrayLike) -> tuple[F64, I64, F64, F64]:
+        """(clipped query times, segment of each, Rodrigues a and b of its fraction)."""
         q = np.asarray(times_s, dtype=np.float64).reshape(-1)
         lo, hi = self.times_s[0], self.times_s[-1]
         if len(q) and (q.min() < lo - self._tolerance_s or q.max() > hi + self._tolerance_s):
@@ -61,30 +72,47 @@ class PoseInterpolator:
             )
         q = np.clip(q, lo, hi)
         # segment of each query and the fraction travelled along it (the slerp of scipy's
-        # Slerp, vectorised here: ~10x faster for the ~1000 firing times of a sweep)
+        # Slerp, vectorised here with per-segment matrices)
         k = np.clip(np.searchsorted(self.times_s, q, side="right") - 1, 0, len(self.times_s) - 2)
         s = (q - self.times_s[k]) / (self.times_s[k + 1] - self.times_s[k])
+        theta = self._theta[k]
+        st = s * theta
+        small = st < 1e-4  # series of a and b (relative error < 1e-17 there)
+        safe = np.where(theta > 0.0, theta, 1.0)
+        a = np.where(small, s * (1.0 - st * st / 6.0), np.sin(st) / safe)
+        b = np.where(small, s * s * (0.5 - st * st / 24.0), (1.0 - np.cos(st)) / (safe * safe))
+        return q, k, a, b
+
+    def __call__(self, times_s: ArrayLike) -> F64:
+        """Poses (N, 4, 4) at ``times_s``."""
+        q, k, a, b = self._segments(times_s)
         out = np.zeros((len(q), 4, 4))
-        out[:, :3, :3] = self._R[k] @ _exp_so3(self._rotvec[k] * s[:, None])
+        out[:, :3, :3] = (
+            self._R_start[k] + a[:, None, None] * self._RK[k] + b[:, None, None] * self._RKK[k]
+        )
         for axis in range(3):
             out[:, axis, 3] = np.interp(q, self.times_s, self._translation_m[:, axis])
         out[:, 3, 3] = 1.0
         return out
 
-
-def _exp_so3(w: F64) -> F64:
-    """Rotation matrices (N, 3, 3) of rotation vectors (N, 3) [rad] (Rodrigues; series
-    coefficients below 1e-4 rad)."""
-    theta2 = np.einsum("ij,ij->i", w, w)
-    theta = np.sqrt(theta2)
-    small = theta < 1e-4
-    safe = np.where(small, 1.0, theta)
-    a = np.where(small, 1.0 - theta2 / 6.0, np.sin(safe) / safe)
-    b = np.where(small, 0.5 - theta2 / 24.0, (1.0 - np.cos(safe)) / (safe * safe))
-    K = np.zeros((len(w), 3, 3))
-    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
-    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]
-    return np.asarray(np.eye(3) + a[:, None, None] * K + b[:, None, None] * (K @ K))
+    def transform_points(self, points_m: F64, times_s: F64) -> F64:
+        """``T_w_b(t_i) p_i`` for points (N, 3) at their own times (N,), without forming the
+        N poses: per segment, R(s) p = R_k p + a (R_k K_k) p + b (R_k K_k^2) p."""
+        q, k, a, b = self._segments(times_s)
+        out = np.empty((len(q), 3))
+        for j in range(len(self.times_s) - 1):
+            idx = np.flatnonzero(k == j)
+            if len(idx) == 0:
+                continue
+            pj = points_m.take(idx, axis=0)
+            out[idx] = (
+                pj @ self._R_start[j].T
+                + a[idx, None] * (pj @ self._RK[j].T)
+                + b[idx, None] * (pj @ self._RKK[j].T)
+            )
+        for axis in range(3):
+            out[:, axis] += np.interp(q, self.times_s, self._translation_m[:, axis])
+        return out
 
 
 def deskew(
@@ -110,6 +138,11 @@ def deskew(
         )
     if len(p) == 0:
         return p.copy()
+    if isinstance(T_w_sensor_at, PoseInterpolator) and T_body_sensor is None:
+        # p_ref = R_ref^T (R(t) p + t(t) - t_ref), the rows of (...) R_ref
+        T_ref = T_w_sensor_at(np.array([reference_time_s]))[0]
+        moved = T_w_sensor_at.transform_points(p, t)
+        return np.asarray((moved - T_ref[:3, 3]) @ T_ref[:3, :3])
     # one pose per distinct firing time (the 16 rings of a column share it)
     uniq, inv = np.unique(t, return_inverse=True)
     T_w = np.asarray(T_w_sensor_at(np.append(uniq, reference_time_s)), dtype=np.float64)
