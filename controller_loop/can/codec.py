@@ -287,12 +287,13 @@ class Codec:
         """:meth:`encode` with the signals as a mapping (no keyword repacking)."""
         entry = self._entry(frame, node)
         memo = entry.memo
+        key: tuple[float, ...] | None = None
         if memo is not None and len(signals) == len(entry.memo_names):
             try:
                 key = tuple([signals[name] for name in entry.memo_names])
             except KeyError:
                 key = None
-            data = memo.get(key) if key is not None else None  # NaN never equals a key
+            data = memo.get(key) if key is not None else None  # only validated values are keys
             if data is not None:
                 return self._message(entry.info, data, stamp_ns)
         if entry.mux is None:
@@ -320,8 +321,8 @@ class Codec:
                     f"{entry.info.name}.{name}: {signals[name]!r} not in {sorted(allowed)}"
                 )
         data = entry.message.encode(signals, scaling=True, padding=False, strict=False)
-        if memo is not None and len(memo) < _MEMO_MAX:
-            memo[tuple([signals[name] for name in entry.memo_names])] = data
+        if key is not None and memo is not None and len(memo) < _MEMO_MAX:
+            memo[key] = data  # the values passed the checks above
         return self._message(entry.info, data, stamp_ns)
 
     @staticmethod

@@ -284,7 +284,7 @@ class LocalizationPipeline:
         """A LiDAR sweep starting at ``stamp_ns``: points [lidar frame at their own firing
         time, m] and firing-time offsets from ``stamp_ns`` [s]. Queued until the IMU covers it."""
         if not self._in_order("scans", int(stamp_ns), self._last_scan_ns):
-            return []
+            return []  # checked first: an out-of-order sweep is not downsampled for nothing
         pre = self.config.icp.preprocess
         sweep = downsample_sweep(
             stamp_ns, points_lidar_m, time_offset_s, pre, self.config.deskew_time_bins

@@ -80,7 +80,6 @@ def decode_inputs(
     states, sweeps downsampled with the pipeline's ``icp.preprocess`` and
     ``deskew_time_bins``. A message that cannot be decoded raises :class:`LogError` naming
     the log, topic and log time."""
-    pre, bins = preprocess, time_bins
     for topic, log_ns, msg in messages:
         try:
             if topic == topics.IMU:
@@ -94,7 +93,7 @@ def decode_inputs(
                 )  # fmt: skip
             else:
                 stamp_ns, xyz_m, t_s = m.pointcloud2_xyz_t(msg)
-                sweep = downsample_sweep(stamp_ns, xyz_m, t_s, pre, bins)
+                sweep = downsample_sweep(stamp_ns, xyz_m, t_s, preprocess, time_bins)
                 yield ScanInput(log_ns, sweep)
         except LogError as err:
             raise LogError(f"{path}: {topic} at {log_ns} ns: {err}") from err
