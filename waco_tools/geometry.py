@@ -6,6 +6,8 @@ Convention: ``T_a_b`` maps coordinates expressed in frame ``b`` into frame ``a``
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
@@ -122,13 +124,39 @@ def transform_points(T: ArrayLike, points: ArrayLike) -> F64:
 
 
 def so3_exp(omega_rad: ArrayLike) -> F64:
-    """Rotation matrix of a rotation vector [rad]."""
-    return np.asarray(Rotation.from_rotvec(np.asarray(omega_rad, dtype=float)).as_matrix())
+    """Rotation matrix of a rotation vector [rad] (Rodrigues; ~4 us against scipy's ~25 us on
+    one vector, which the ICP iterations call)."""
+    w = np.asarray(omega_rad, dtype=float).reshape(3)
+    x, y, z = w.tolist()
+    theta2 = x * x + y * y + z * z
+    if theta2 < 1e-12:  # series: |error| < theta^3 / 6 < 1e-18
+        a, b = 1.0 - theta2 / 6.0, 0.5 - theta2 / 24.0
+    else:
+        theta = math.sqrt(theta2)
+        a, b = math.sin(theta) / theta, (1.0 - math.cos(theta)) / theta2
+    # I + a K + b K^2 with K = [w]x, written out
+    bxy, bxz, byz = b * x * y, b * x * z, b * y * z
+    return np.array(
+        [
+            [1.0 - b * (y * y + z * z), bxy - a * z, bxz + a * y],
+            [bxy + a * z, 1.0 - b * (x * x + z * z), byz - a * x],
+            [bxz - a * y, byz + a * x, 1.0 - b * (x * x + y * y)],
+        ]
+    )
 
 
 def so3_log(R: ArrayLike) -> F64:
-    """Rotation vector [rad] of a rotation matrix."""
-    return np.asarray(Rotation.from_matrix(np.asarray(R, dtype=float)).as_rotvec(), dtype=float)
+    """Rotation vector [rad] of a rotation matrix: angle from atan2(|sin|, cos) (exact near
+    zero), scipy's for angles near pi where the skew part vanishes."""
+    M = np.asarray(R, dtype=float).reshape(3, 3)
+    v = 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+    c = 0.5 * (M[0, 0] + M[1, 1] + M[2, 2] - 1.0)
+    s = math.sqrt(float(v @ v))
+    theta = math.atan2(s, c)
+    if theta > 3.0:
+        return np.asarray(Rotation.from_matrix(M).as_rotvec(), dtype=float)
+    k = theta / s if s > 1e-12 else 1.0 + s * s / 6.0  # theta / sin(theta)
+    return np.asarray(v * k)
 
 
 def rotation_angle(R: ArrayLike) -> float:

@@ -10,7 +10,10 @@ from waco_tools.geometry import (
     R_to_rpy,
     inv_T,
     quat_xyzw_to_R,
+    rotation_angle,
     rpy_to_R,
+    so3_exp,
+    so3_log,
     xyz_rpy_to_T,
 )
 
@@ -39,3 +42,19 @@ def test_rpy_round_trip_and_inverse() -> None:
         assert np.allclose(R_to_rpy(rpy_to_R(rpy)), rpy, atol=1e-12)
         T = xyz_rpy_to_T(rng.normal(size=3), rpy)
         assert np.allclose(inv_T(T) @ T, np.eye(4), atol=1e-12)
+
+
+def test_so3_exp_and_log_match_scipy_from_tiny_angles_to_pi() -> None:
+    rng = np.random.default_rng(2)
+    for angle in (0.0, 1e-12, 1e-8, 1e-6, 1e-3, 0.1, 1.0, 2.5, 2.99, 3.01, 3.1, np.pi - 1e-9):
+        for _ in range(20):
+            axis = rng.normal(size=3)
+            w = axis / np.linalg.norm(axis) * angle
+            R = Rotation.from_rotvec(w).as_matrix()
+            assert np.allclose(so3_exp(w), R, atol=1e-14, rtol=0.0)
+            if angle < np.pi - 1e-6:  # at pi the sign of the axis is not unique
+                assert np.allclose(so3_log(R), w, atol=1e-12, rtol=0.0)
+            assert abs(rotation_angle(R) - angle) < 1e-12
+    # at pi exactly, exp(log(R)) is R
+    R = Rotation.from_rotvec([0.0, np.pi, 0.0]).as_matrix()
+    assert np.allclose(so3_exp(so3_log(R)), R, atol=1e-12)

@@ -34,6 +34,7 @@ import logging
 import math
 import time
 from collections import Counter, deque
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -451,26 +452,9 @@ class Fusion:
         Beyond the last IMU sample the last sample is held, for at most
         ``max_extrapolation_s``; older than the window or too far ahead is an error.
         """
-        if self._latest is None:
-            raise LocalizationError("fusion is not initialised (no pose and no initialize())")
         t = int(stamp_ns)
+        base = self._base_state(t)
         latest = self._latest
-        covered_ns = max(self._imu_stamps[-1] if self._imu_stamps else 0, latest.stamp_ns)
-        if t - covered_ns > self._max_extrap_ns:
-            raise LocalizationError(
-                f"estimate at {t} ns is {(t - covered_ns) / 1e6:.1f} ms past the last IMU "
-                f"sample (limit {self.config.max_extrapolation_s * 1e3:.0f} ms)"
-            )
-        if t >= latest.stamp_ns:
-            base = latest
-        else:
-            i = bisect.bisect_right(self._kf_stamps, t) - 1
-            if i < 0:
-                raise LocalizationError(
-                    f"estimate at {t} ns is older than the smoothing window "
-                    f"(oldest keyframe {self._kf_stamps[0]} ns)"
-                )
-            base = self._keyframe_state(self._keyframes[i])
         cov6: F64 | None = None
         if with_covariance:
             pim = gtsam.PreintegratedImuMeasurements(self._params, base.bias)
@@ -504,6 +488,53 @@ class Fusion:
             covariance6=cov6,
             mode=self._mode,
         )
+
+    def poses_at(self, stamps_ns: Sequence[int]) -> F64:
+        """``T_map_base`` (N, 4, 4) at increasing stamps: ``estimate(t).T_map_base`` for each,
+        integrating the IMU once across the stamps that start from the same keyframe
+        (deskewing asks for several poses over one sweep)."""
+        out = np.empty((len(stamps_ns), 4, 4))
+        run: tuple[_State, gtsam.PreintegratedImuMeasurements] | None = None
+        t_prev: int | None = None
+        for j, stamp in enumerate(stamps_ns):
+            t = int(stamp)
+            if t_prev is not None and t <= t_prev:
+                raise LocalizationError(f"poses at {t} ns after {t_prev} ns: stamps must increase")
+            base = self._base_state(t)
+            if base is self._latest and self._imu_stamps and t >= self._imu_stamps[-1]:
+                out[j] = self.estimate(t).T_map_base  # past the buffered IMU: held sample
+                run = None
+            else:
+                if run is None or run[0].index != base.index:
+                    run = base, gtsam.PreintegratedImuMeasurements(self._params, base.bias)
+                    t_prev = base.stamp_ns
+                assert t_prev is not None
+                self._integrate(run[1], t_prev, t)  # continues the run's integration
+                out[j] = run[1].predict(base.nav, base.bias).pose().matrix()
+            t_prev = t
+        return out
+
+    def _base_state(self, t: int) -> _State:
+        """The keyframe state an estimate at ``t`` [ns] starts from (the checks of
+        :meth:`estimate`)."""
+        if self._latest is None:
+            raise LocalizationError("fusion is not initialised (no pose and no initialize())")
+        latest = self._latest
+        covered_ns = max(self._imu_stamps[-1] if self._imu_stamps else 0, latest.stamp_ns)
+        if t - covered_ns > self._max_extrap_ns:
+            raise LocalizationError(
+                f"estimate at {t} ns is {(t - covered_ns) / 1e6:.1f} ms past the last IMU "
+                f"sample (limit {self.config.max_extrapolation_s * 1e3:.0f} ms)"
+            )
+        if t >= latest.stamp_ns:
+            return latest
+        i = bisect.bisect_right(self._kf_stamps, t) - 1
+        if i < 0:
+            raise LocalizationError(
+                f"estimate at {t} ns is older than the smoothing window "
+                f"(oldest keyframe {self._kf_stamps[0]} ns)"
+            )
+        return self._keyframe_state(self._keyframes[i])
 
     def diagnostics(self) -> FusionDiagnostics:
         n = self._n

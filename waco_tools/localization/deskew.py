@@ -9,11 +9,12 @@ frame at one reference time: ``p_ref = T_w_lidar(t_ref)^-1 T_w_lidar(t) p_t``. T
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 
+import gtsam
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation
 
 from waco_tools.errors import LocalizationError
 from waco_tools.geometry import inv_T
@@ -45,13 +46,15 @@ class PoseInterpolator:
             raise LocalizationError("pose sample times must be strictly increasing")
         self.times_s = t
         self._translation_m = T[:, :3, 3].copy()
-        rot = Rotation.from_matrix(T[:, :3, :3])
-        self._R = rot.as_matrix()  # re-orthonormalised knots
+        # knots re-orthonormalised (nearest rotation) and the rotation vector of each segment;
+        # gtsam's Rot3 per knot: ~4 us a knot against ~50 us of scipy's set-up on 3 knots
+        rots = [gtsam.Rot3.ClosestTo(R) for R in T[:, :3, :3]]
+        self._R = np.array([r.matrix() for r in rots])
         # slerp = R_k Exp(s log(R_k^T R_k+1)) with w_k = log(R_k^T R_k+1), K_k = [w_k]x and
         # theta_k = |w_k|: Rodrigues, Exp(s K) = I + a(s) K + b(s) K^2 with
         # a = sin(s theta) / theta and b = (1 - cos(s theta)) / theta^2, so
         # R(s) = R_k + a (R_k K_k) + b (R_k K_k^2): three matrices per segment, once
-        w = (rot[:-1].inv() * rot[1:]).as_rotvec()
+        w = np.array([gtsam.Rot3.Logmap(a.between(b)) for a, b in itertools.pairwise(rots)])
         K = np.zeros((len(w), 3, 3))
         K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -w[:, 2], w[:, 1], -w[:, 0]
         K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = w[:, 2], -w[:, 1], w[:, 0]

@@ -478,7 +478,7 @@ class LocalizationPipeline:
         n = self.config.deskew_samples
         stamps = [scan.stamp_ns + round(k * span_ns / (n - 1)) for k in range(n)]
         try:
-            T = np.stack([self.fusion.estimate(s).T_map_base @ self._T_base_lidar for s in stamps])
+            T = self.fusion.poses_at(stamps) @ self._T_base_lidar
         except LocalizationError as err:  # e.g. a reset moved the window past the sweep
             log.debug("scan at %d ns not deskewed: %s", scan.stamp_ns, err)
             return None

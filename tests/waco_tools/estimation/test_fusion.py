@@ -322,6 +322,21 @@ def test_forward_propagated_output_is_continuous(full_run: tuple[Fusion, Run]) -
     assert dang.max() < 0.01  # rad between samples (yaw rate <= 0.6 rad/s, dt 5 ms)
 
 
+def test_poses_at_several_stamps_equal_one_estimate_each(full_run: tuple[Fusion, Run]) -> None:
+    """One integration across the stamps (deskewing's three poses a sweep) gives the poses
+    of separate estimates: older stamps from their keyframes, newer ones held past the IMU."""
+    f, r = full_run
+    last_ns = int(r.stamp_ns[-1])  # the last IMU sample
+    stamps = [last_ns - 260_000_000 + k * 30_000_000 for k in range(9)] + [last_ns + 4_000_000]
+    T = f.poses_at(stamps)
+    for t, T_t in zip(stamps, T, strict=True):
+        assert np.allclose(T_t, f.estimate(t).T_map_base, atol=1e-9, rtol=0.0)
+    with pytest.raises(LocalizationError, match="stamps must increase"):
+        f.poses_at([stamps[1], stamps[0]])
+    with pytest.raises(LocalizationError, match="older than the smoothing window"):
+        f.poses_at([0, stamps[0]])
+
+
 def test_same_input_same_output(streams: Streams, full_run) -> None:
     f1, r1 = full_run
     f2 = make_fusion()
