@@ -20,6 +20,8 @@ the shipped as-planned model, exactly as ``waco replay`` does (result log writte
   beside the loop: ``reader_downsample`` is that process's downsampling and normals (not part
   of the loop's time), ``wait_other`` the loop's unpickling, waiting and bookkeeping.
 - accuracy: APE of the fused trajectory against the simulator's ground truth.
+- the replay runs ``REPEATS`` times (byte-identical outputs checked): the figures are those
+  of the run with the median real-time factor, ``realtime_factor_runs`` lists all of them.
 
     .venv/bin/python benchmarks/replay.py [--log PAPER.mcap] [--scans N] [--json PATH]
 """
@@ -27,6 +29,7 @@ the shipped as-planned model, exactly as ``waco replay`` does (result log writte
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import sys
@@ -49,6 +52,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "datasets" / "scenarios" / "paper_site.yaml"
 MODEL = ROOT / "datasets" / "models" / "paper_site_as_planned.obj"
 DURATION_S = 20.0
+REPEATS = 3  # replays of the log; the median one is reported (the host is noisy)
 
 
 def simulate_paper_site(path: Path, duration_s: float = DURATION_S) -> Path:
@@ -100,11 +104,26 @@ def run(log_path: Path | None = None, n_baseline_scans: int = 40) -> dict[str, A
         result["simulate_s"] = time.perf_counter() - t0
     result["log"] = str(log_path)
     out = tmp / "result.mcap"
-    c0, t0 = time.process_time(), time.perf_counter()
-    with _Capture() as capture:
-        summary = run_replay(log_path, MODEL, ReplayOutputs(out, overwrite=True))
-    result["replay_total_wall_s"] = time.perf_counter() - t0
-    result["replay_total_cpu_s"] = time.process_time() - c0
+    # REPEATS replays of the same log (the first also captures the ICP inputs for the
+    # baseline); the figures below are the run with the median real-time factor
+    runs: list[tuple[dict[str, Any], float, float]] = []
+    for i in range(REPEATS):
+        c0, t0 = time.process_time(), time.perf_counter()
+        with _Capture() if i == 0 else contextlib.nullcontext() as cap:
+            summary = run_replay(log_path, MODEL, ReplayOutputs(out, overwrite=True))
+        runs.append((summary, time.perf_counter() - t0, time.process_time() - c0))
+        if cap is not None:
+            capture = cap
+    if len({r[0]["output_sha256"] for r in runs}) != 1:
+        raise RuntimeError("replays of the same log gave different outputs")
+    factors = [r[0]["realtime_factor"] for r in runs]
+    summary, wall_total, cpu_total = sorted(runs, key=lambda r: r[0]["realtime_factor"])[
+        len(runs) // 2
+    ]
+    result["repeats"] = REPEATS
+    result["realtime_factor_runs"] = factors
+    result["replay_total_wall_s"] = wall_total
+    result["replay_total_cpu_s"] = cpu_total
     keys = (
         "scans", "rejected_scans", "icp_ms_median", "icp_ms_p95", "realtime_factor",
         "replayed_s", "wall_s", "map_build_s", "ape_rmse_m", "ape_max_m", "ape_median_m",

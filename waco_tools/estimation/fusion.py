@@ -222,6 +222,13 @@ class _State:
     stamp_ns: int
     nav: gtsam.NavState
     bias: gtsam.imuBias.ConstantBias
+    # the bias as arrays, converted once (every output estimate at IMU rate reads them)
+    accel_bias_m_s2: F64 = field(init=False, repr=False)
+    gyro_bias_rad_s: F64 = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.accel_bias_m_s2 = np.asarray(self.bias.accelerometer(), dtype=float)
+        self.gyro_bias_rad_s = np.asarray(self.bias.gyroscope(), dtype=float)
 
 
 @dataclass
@@ -475,16 +482,15 @@ class Fusion:
             self._integrate(pim, base.stamp_ns, t)
             nav = pim.predict(base.nav, base.bias)
         gyro = self._gyro_at(t)
-        bias_acc = np.asarray(base.bias.accelerometer(), dtype=float)
-        bias_gyro = np.asarray(base.bias.gyroscope(), dtype=float)
+        bias_gyro = base.gyro_bias_rad_s
         omega_base = self._R_base_imu @ (gyro - bias_gyro) if gyro is not None else np.zeros(3)
         return StateEstimate(
             stamp_ns=t,
-            T_map_base=np.asarray(nav.pose().matrix(), dtype=float),
-            velocity_map_m_s=np.asarray(nav.velocity(), dtype=float).reshape(3),
+            T_map_base=nav.pose().matrix(),
+            velocity_map_m_s=nav.velocity().reshape(3),
             angular_velocity_base_rad_s=omega_base,
-            gyro_bias_rad_s=bias_gyro,
-            accel_bias_m_s2=bias_acc,
+            gyro_bias_rad_s=bias_gyro.copy(),
+            accel_bias_m_s2=base.accel_bias_m_s2.copy(),
             covariance6=cov6,
             mode=self._mode,
         )
