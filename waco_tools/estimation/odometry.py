@@ -10,6 +10,7 @@ weights it accordingly).
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import gtsam
@@ -43,14 +44,22 @@ def diff_drive_increment(
 ) -> PlanarIncrement:
     """Planar base motion for constant wheel speeds over the interval (an exact circular arc).
 
-    The arc is the SE(2) exponential of the twist (forward distance, 0, yaw change).
+    The arc is the SE(2) exponential of the twist (forward distance d, 0, yaw change a):
+    ``(d sin(a) / a, d (1 - cos(a)) / a, a)``, series below 1e-4 rad (gtsam's ``Pose2.Expmap``
+    to 1e-15 m in the tests; plain floats: the control tick runs it at 100 Hz).
     """
     s_left_m = wheel_radius_m * delta_left_rad
     s_right_m = wheel_radius_m * delta_right_rad
     forward_m = 0.5 * (s_left_m + s_right_m)
     dyaw_rad = (s_right_m - s_left_m) / track_width_m
-    arc = gtsam.Pose2.Expmap(np.array([forward_m, 0.0, dyaw_rad]))
-    return PlanarIncrement(float(arc.x()), float(arc.y()), float(arc.theta()))
+    a = dyaw_rad
+    if abs(a) < 1e-4:  # sin(a)/a and (1 - cos(a))/a to < 1e-17 relative
+        a2 = a * a
+        sinc, cosc = 1.0 - a2 / 6.0, a * (0.5 - a2 / 24.0)
+    else:
+        sinc, cosc = math.sin(a) / a, (1.0 - math.cos(a)) / a
+    # the yaw wrapped to [-pi, pi] as Pose2's theta
+    return PlanarIncrement(forward_m * sinc, forward_m * cosc, math.remainder(a, math.tau))
 
 
 def increment_to_pose3(inc: PlanarIncrement) -> gtsam.Pose3:

@@ -41,6 +41,21 @@ def test_arc_matches_circle_geometry() -> None:
     assert inc.dy_m == pytest.approx(radius * (1.0 - np.cos(yaw)), rel=1e-12)
 
 
+def test_arc_equals_the_se2_exponential_from_tiny_to_large_turns() -> None:
+    import gtsam
+
+    rng = np.random.default_rng(3)
+    for scale in (0.0, 1e-9, 1e-6, 1e-4, 3e-4, 0.01, 1.0, 10.0):
+        for _ in range(20):
+            dl, dr = rng.normal(size=2) * scale
+            inc = diff_drive_increment(dl, dr, R_WHEEL, TRACK)
+            forward = 0.5 * R_WHEEL * (dl + dr)
+            ref = gtsam.Pose2.Expmap(np.array([forward, 0.0, R_WHEEL * (dr - dl) / TRACK]))
+            assert abs(inc.dx_m - ref.x()) < 1e-15 + 1e-13 * abs(forward)
+            assert abs(inc.dy_m - ref.y()) < 1e-15 + 1e-13 * abs(forward)
+            assert inc.dyaw_rad == pytest.approx(ref.theta(), abs=1e-15)
+
+
 def test_side_increments_average_front_and_rear() -> None:
     assert side_increments([1.0, 2.0, 3.0, 6.0]) == (2.0, 4.0)
 
