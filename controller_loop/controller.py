@@ -347,8 +347,10 @@ class Controller:
     # ------------------------------------------------------------------ 1. read
     def _read(self, now_ns: int) -> None:
         decode = self.codec.decode
-        for msg in self.port.receive(now_ns):
-            self.frames_received += 1
+        on_frame = self._on_frame
+        msgs = self.port.receive(now_ns)
+        self.frames_received += len(msgs)
+        for msg in msgs:
             d = decode(msg)
             if isinstance(d, Malformed):
                 self.malformed[d.reason] += 1
@@ -357,7 +359,7 @@ class Controller:
                     "malformed frame 0x%03X ignored: %s (%s)", d.frame_id, d.reason, d.detail,
                 )  # fmt: skip
                 continue
-            self._on_frame(d, now_ns)
+            on_frame(d, now_ns)
 
     def _on_frame(self, d: Decoded, now_ns: int) -> None:
         kind, s, node = d.kind, d.signals, d.node
@@ -481,12 +483,17 @@ class Controller:
             return
         cfg = self.config
         limit = cfg.stale_encoder_ns
-        for i, t in enumerate(self._last_wheel_ns):
-            if now_ns - (t if t >= 0 else started) > limit:
-                self._safe(now_ns, "stale_sensor", f"no feedback from {WHEEL_NODES[i].dbc_name}")
-        for k, t in enumerate(self._last_arm_ns):
-            if now_ns - (t if t >= 0 else started) > limit:
-                self._safe(now_ns, "stale_sensor", f"no feedback from {ARM_NODES[k].dbc_name}")
+        wheels, arms = self._last_wheel_ns, self._last_arm_ns
+        oldest = min(*wheels, *arms)  # -1: not heard yet
+        if oldest < 0 or now_ns - oldest > limit:  # some drive may be stale: which
+            for i, t in enumerate(wheels):
+                if now_ns - (t if t >= 0 else started) > limit:
+                    name = WHEEL_NODES[i].dbc_name
+                    self._safe(now_ns, "stale_sensor", f"no feedback from {name}")
+            for k, t in enumerate(arms):
+                if now_ns - (t if t >= 0 else started) > limit:
+                    name = ARM_NODES[k].dbc_name
+                    self._safe(now_ns, "stale_sensor", f"no feedback from {name}")
         if cfg.imu_enabled:
             t = self._last_imu_ns
             if now_ns - (t if t >= 0 else started) > cfg.stale_imu_ns:

@@ -62,6 +62,23 @@ def test_safe_state_when_imu_frames_stop(make_plant) -> None:  # type: ignore[no
     assert emcy == 0  # the controller kept commanding: no drive timed out
 
 
+def test_safe_state_when_one_drive_stops_reporting(make_plant) -> None:  # type: ignore[no-untyped-def]
+    """One arm drive's feedback TPDO blocked: the stale-encoder check (20 ms) names it."""
+    codec = load_codec()
+    feedback_j4 = codec.info("arm_feedback", Node.ARM_J4).frame_id
+    with make_plant() as plant:
+        with HilRig(plant, mission=ProfileMission(DRIVING)) as rig:
+            rig.run_cycles(500)
+            assert rig.controller.safe_state is None
+            t_block = plant.time_ns
+            rig.block(feedback_j4)
+            rig.run_cycles(100)
+            c = rig.controller
+    assert c.safe_state == f"no feedback from {Node.ARM_J4.dbc_name}"
+    # the last feedback came with the SYNC of the cycle before the block: > 20 ms after it
+    assert 18 * MS < c.safe_events[0].stamp_ns - t_block <= 24 * MS
+
+
 def test_safe_state_on_an_estop_frame(make_plant) -> None:  # type: ignore[no-untyped-def]
     codec = load_codec()
     with make_plant() as plant:
