@@ -12,7 +12,11 @@ One tick (:meth:`Controller.tick`), run by the executive at ``rate_hz``:
    same executive (:class:`MissionLink`);
 4. **controllers** — base (diff drive + slip integral) and arm (inverse dynamics / position);
    safe state overrides the references with zero base velocity and an arm hold;
-5. **write** — NMT when needed, SYNC, wheel and arm setpoints, laser request, heartbeat.
+5. **write** — NMT when needed, SYNC, wheel and arm setpoints, laser request, heartbeat. The
+   setpoint frames are event-driven PDOs (DBC ``GenMsgSendType`` OnChange): sent when their
+   values change and at least every ``GenMsgCycleTime`` (10 ms, the event timer; the drives'
+   watchdog is 50 ms) and right after an NMT command; ``setpoints_on_change=False`` sends
+   them every cycle. A drive keeps its last setpoint between frames (RPDO semantics).
 
 Safe state (latched until :meth:`Controller.clear_safe_state`): a stale sensor (no IMU frame
 for ``stale_imu_ns``, no feedback of a drive for ``stale_encoder_ns``), a drive's EMCY, a lost
@@ -38,7 +42,14 @@ from typing import Any, NamedTuple, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from controller_loop.can.codec import Codec, Decoded, FrameKind, Malformed, MalformedReason
+from controller_loop.can.codec import (
+    Codec,
+    Decoded,
+    FrameInfo,
+    FrameKind,
+    Malformed,
+    MalformedReason,
+)
 from controller_loop.can.nmt import HeartbeatConsumer, HeartbeatEventKind, HeartbeatProducer
 from controller_loop.can.nodes import (
     ARM_NODES,
@@ -56,6 +67,7 @@ from controller_loop.can.nodes import (
 from controller_loop.control.arm import ArmCommand, ArmControlConfig, ArmController
 from controller_loop.control.base import BaseControlConfig, BaseController
 from controller_loop.devices.port import CanPort
+from controller_loop.errors import LoopError
 from controller_loop.loop import PeriodicTask
 from controller_loop.mission import ArmRefMode, Mission, MissionEvent, References, RobotState
 from controller_loop.odometry import WheelOdometry
@@ -75,6 +87,7 @@ _ARM_SIGNAL_NAMES = {
     3: tuple(f"j{i}_torque_Nm" for i in range(1, 7)),
 }
 _WHEEL_SIGNAL_NAMES = tuple(f"{n.dbc_name}_velocity_rad_s" for n in WHEEL_NODES)
+_SETPOINT_FRAMES = ("wheel_setpoints", "arm_setpoints")  # slots of Controller._last_setpoints
 STANDARD_GRAVITY_BASE = (0.0, 0.0, -9.81)
 
 
@@ -93,6 +106,9 @@ class ControllerConfig:
     boot_timeout_ns: int = 1_000_000_000
     laser_mode: int = LASER_CONTINUOUS
     odom_rate_hz: float = 100.0
+    # wheel/arm setpoint frames: sent when they change and refreshed at the DBC's event timer
+    # (GenMsgSendType OnChange, GenMsgCycleTime); False sends them every cycle
+    setpoints_on_change: bool = True
     gravity_cutoff_hz: float = 5.0
     log_every_ns: int = 1_000_000_000
     base: BaseControlConfig = field(default_factory=BaseControlConfig)
@@ -238,6 +254,11 @@ class Controller:
         self._laser_mode = cfg.laser_mode
         self._single_request = False
         self._sync_counter = 0
+        # per setpoint frame: the event timer [ns] (0: every cycle), last (values, sent at)
+        self._refresh_ns = tuple(
+            self._setpoint_refresh_ns(codec.info(name)) for name in _SETPOINT_FRAMES
+        )
+        self._last_setpoints: list[tuple[Any, int] | None] = [None] * len(_SETPOINT_FRAMES)
         # ---- references and safety
         self.references = References()
         self.references_stamp_ns: int | None = None
@@ -523,6 +544,7 @@ class Controller:
         for command, node_id in self._nmt_pending:
             send(encode("nmt", None, {"command": command, "node_id": node_id}, stamp_ns=now_ns))
             sent += 1
+            self._last_setpoints = [None] * len(_SETPOINT_FRAMES)  # (re)started drives: send
         self._nmt_pending.clear()
         self._sync_counter = self._sync_counter % SYNC_COUNTER_OVERFLOW + 1
         send(encode("sync", None, {"counter": self._sync_counter}, stamp_ns=now_ns))
@@ -536,17 +558,19 @@ class Controller:
                 else 1 << 62
             )
             wheels = self._wheel_command(refs, age, safe)
-            wheel_signals = dict(zip(_WHEEL_SIGNAL_NAMES, wheels, strict=True))
-            send(encode("wheel_setpoints", None, wheel_signals, stamp_ns=now_ns))
-            sent += 1
+            if self._setpoint_due(0, wheels, now_ns):
+                wheel_signals = dict(zip(_WHEEL_SIGNAL_NAMES, wheels, strict=True))
+                send(encode("wheel_setpoints", None, wheel_signals, stamp_ns=now_ns))
+                sent += 1
             if all(self._arm_seen):
                 arm = self._arm_command(refs, age, safe)
-                signals: dict[str, float] = dict(
-                    zip(_ARM_SIGNAL_NAMES[int(arm.mode)], arm.values, strict=True)
-                )
-                signals["mode"] = int(arm.mode)
-                send(encode("arm_setpoints", None, signals, stamp_ns=now_ns))
-                sent += 1
+                if self._setpoint_due(1, arm, now_ns):
+                    signals: dict[str, float] = dict(
+                        zip(_ARM_SIGNAL_NAMES[int(arm.mode)], arm.values, strict=True)
+                    )
+                    signals["mode"] = int(arm.mode)
+                    send(encode("arm_setpoints", None, signals, stamp_ns=now_ns))
+                    sent += 1
             if self._laser_request_pending:
                 self._laser_request_id = (self._laser_request_id + 1) & 0xFF
                 request = {
@@ -562,6 +586,22 @@ class Controller:
             send(encode("heartbeat_controller", None, operational, stamp_ns=now_ns))
             sent += 1
         self.frames_sent += sent
+
+    def _setpoint_refresh_ns(self, info: FrameInfo) -> int:
+        if not self.config.setpoints_on_change or info.send_type != "OnChange":
+            return 0
+        if not info.cycle_time_ms:
+            raise LoopError(f"{info.name}: sent on change but the DBC gives no event timer")
+        return int(info.cycle_time_ms) * 1_000_000
+
+    def _setpoint_due(self, slot: int, values: Any, now_ns: int) -> bool:
+        """Whether setpoint frame ``slot`` goes out this cycle: its values changed, its event
+        timer expired, or it is sent every cycle; a frame that goes out is remembered."""
+        last = self._last_setpoints[slot]
+        if last is not None and last[0] == values and now_ns - last[1] < self._refresh_ns[slot]:
+            return False
+        self._last_setpoints[slot] = (values, now_ns)
+        return True
 
     def _wheel_command(
         self, refs: References, age_ns: int, safe: bool

@@ -105,6 +105,9 @@ class FrameInfo:
     node: Node | None
     signal_names: tuple[str, ...]
     cycle_time_ms: int | None
+    # DBC GenMsgSendType: "Cyclic" (every cycle_time_ms), "Event", or "OnChange" (when a
+    # signal changes and at least every cycle_time_ms: an event timer)
+    send_type: str | None = None
 
 
 class _Entry:
@@ -223,6 +226,7 @@ class Codec:
                 node=node,
                 signal_names=tuple(s.name for s in message.signals),
                 cycle_time_ms=message.cycle_time,
+                send_type=message.send_type,
             )
             entry = _Entry(message, info)
             entries.append(entry)

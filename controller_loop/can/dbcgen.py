@@ -41,6 +41,9 @@ URDF_PATH = Path(__file__).resolve().parents[2] / "waco_tools" / "robot" / "waco
 NOMINAL_BITRATE = 1_000_000
 DATA_BITRATE = 5_000_000
 LOOP_CYCLE_MS = 2
+# setpoint frames go out when a setpoint changes and at least this often (the CANopen event
+# timer of an event-driven PDO); the drives' setpoint watchdog is 50 ms
+SETPOINT_REFRESH_MS = 10
 IMU_CYCLE_MS = 5
 LASER_CYCLE_MS = 50
 TOOL_CYCLE_MS = 10
@@ -79,6 +82,7 @@ class MessageSpec:
     comment: str
     signals: tuple[SignalSpec, ...]
     cycle_ms: int = 0
+    on_change: bool = False  # sent on change, at least every cycle_ms (else: every cycle_ms)
 
 
 @dataclass(frozen=True)
@@ -297,8 +301,12 @@ def _arm_setpoints(limits: dict[str, JointLimits]) -> MessageSpec:
         sender=Node.CONTROLLER,
         receivers=ARM_NODES,
         kind="arm_setpoints",
-        comment="controller TPDO2, mapped as RPDO by all six arm drives; one mode for the arm",
-        cycle_ms=LOOP_CYCLE_MS,
+        comment=(
+            "controller TPDO2, mapped as RPDO by all six arm drives; one mode for the arm; "
+            f"sent when it changes, at least every {SETPOINT_REFRESH_MS} ms"
+        ),
+        cycle_ms=SETPOINT_REFRESH_MS,
+        on_change=True,
         signals=tuple(signals),
     )
 
@@ -326,8 +334,12 @@ def _wheel_setpoints(limits: dict[str, JointLimits]) -> MessageSpec:
         sender=Node.CONTROLLER,
         receivers=WHEEL_NODES,
         kind="wheel_setpoints",
-        comment="controller TPDO1, mapped as RPDO by all four wheel drives",
-        cycle_ms=LOOP_CYCLE_MS,
+        comment=(
+            "controller TPDO1, mapped as RPDO by all four wheel drives; "
+            f"sent when it changes, at least every {SETPOINT_REFRESH_MS} ms"
+        ),
+        cycle_ms=SETPOINT_REFRESH_MS,
+        on_change=True,
         signals=tuple(signals),
     )
 
@@ -600,7 +612,8 @@ def render_dbc(specs: list[MessageSpec] | None = None) -> str:
         lines.append("")
         comments.append(f'CM_ BO_ {msg.frame_id} "{msg.comment}";')
         attrs.append(f'BA_ "WacoKind" BO_ {msg.frame_id} "{msg.kind}";')
-        attrs.append(f'BA_ "GenMsgSendType" BO_ {msg.frame_id} {0 if msg.cycle_ms else 1};')
+        send_type = 2 if msg.on_change else (0 if msg.cycle_ms else 1)
+        attrs.append(f'BA_ "GenMsgSendType" BO_ {msg.frame_id} {send_type};')
         if msg.cycle_ms:
             attrs.append(f'BA_ "GenMsgCycleTime" BO_ {msg.frame_id} {msg.cycle_ms};')
     frame_formats = ['"StandardCAN"', '"ExtendedCAN"', *(['"reserved"'] * 12)]
@@ -613,7 +626,7 @@ def render_dbc(specs: list[MessageSpec] | None = None) -> str:
         'BA_DEF_ BU_ "NodeId" INT 1 127;',
         'BA_DEF_ BO_ "VFrameFormat" ENUM ' + ",".join(frame_formats) + ";",
         'BA_DEF_ BO_ "CANFD_BRS" ENUM "0","1";',
-        'BA_DEF_ BO_ "GenMsgSendType" ENUM "Cyclic","Event";',
+        'BA_DEF_ BO_ "GenMsgSendType" ENUM "Cyclic","Event","OnChange";',
         'BA_DEF_ BO_ "GenMsgCycleTime" INT 0 65535;',
         'BA_DEF_ BO_ "WacoKind" STRING ;',
         'BA_DEF_DEF_ "BusType" "CAN FD";',

@@ -137,7 +137,8 @@ def test_cli_simulate_then_info(tmp_path: Path, quick_scenario_path: Path) -> No
     assert bus["malformed"] == 0 and 0 < bus["bus_load_pct_mean"] <= bus["bus_load_pct_peak"] <= 70
     blf = tmp_path / "x.can.blf"
     assert data["can_log"] == str(blf)
-    assert sum(1 for _ in read_can_log(blf)) == bus["frames"] > 150 * 13
+    # every cycle carries at least SYNC and the 10 drive feedbacks (setpoints go on change)
+    assert sum(1 for _ in read_can_log(blf)) == bus["frames"] > 150 * 11
     info = subprocess.run([str(waco), "info", str(out), "--json", str(tmp_path / "i.json")],
                           check=True, capture_output=True, text=True)  # fmt: skip
     assert "/lidar/points" in info.stdout

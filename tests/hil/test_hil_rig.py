@@ -3,32 +3,91 @@ and shuts down cleanly (no timing assertions)."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hil_missions import ProfileMission
 
-from controller_loop.can.busload import FD_1M_5M, evaluate, schedule_from_codec
+from controller_loop.can.busload import (
+    FD_1M_5M,
+    FrameShape,
+    evaluate,
+    frame_time_s,
+    schedule_from_codec,
+)
 from controller_loop.can.codec import load_codec
+from controller_loop.controller import ControllerConfig
 from controller_loop.errors import LoopError
 from controller_loop.hil import FaultConfig, HilRig
+
+MS = 1_000_000
+
+
+def _steady_load(make_plant, **controller: object) -> tuple[np.ndarray, object, object]:  # type: ignore[no-untyped-def]
+    with make_plant() as plant:
+        cfg = ControllerConfig.from_scenario(plant.spec, **controller)
+        with HilRig(plant, mission=ProfileMission(), controller_config=cfg) as rig:
+            rig.run(1.0)
+            load = rig.monitor.load_pct() if rig.monitor else np.zeros(0)
+            return load[50:-1], rig.can_stats(), rig.controller  # after start-up, not the last
 
 
 def test_bus_load_matches_the_bus_load_model(make_plant) -> None:  # type: ignore[no-untyped-def]
     codec = load_codec()
     schedule = schedule_from_codec(codec, FD_1M_5M)
     model = evaluate(schedule, 500)
-    with make_plant() as plant, HilRig(plant, mission=ProfileMission()) as rig:
-        rig.run(1.0)
-        load = rig.monitor.load_pct() if rig.monitor else np.zeros(0)
-        stats = rig.can_stats()
-    steady = load[50:-1]  # after start-up, without the last (partial) cycle
     cyclic_pct = 100.0 * model.cyclic_busy_us / 2000.0
-    # every steady cycle carries SYNC, both setpoint frames and the 10 drive feedbacks
+    # setpoints every cycle: every steady cycle carries SYNC, both setpoint frames and the 10
+    # drive feedbacks, the model's cyclic part
+    steady, stats, _ = _steady_load(make_plant, setpoints_on_change=False)
     assert steady.min() == pytest.approx(cyclic_pct, abs=1e-9)
     assert steady.max() <= model.peak_pct  # the model's worst cycle budgets every event
     # the model's mean also counts a laser request every 50 ms; the loop sends it once
     assert stats.bus_load_pct_mean == pytest.approx(model.mean_pct, abs=1.0)
     assert stats.bus_load_pct_peak <= 70.0
+    # on change (the default): fewer frames, within the same worst-case budget
+    steady_oc, stats_oc, c = _steady_load(make_plant)
+    setpoint_pct = sum(
+        100.0 * frame_time_s(FrameShape(i.name, i.length, fd=i.is_fd, brs=i.bitrate_switch),
+                             FD_1M_5M) / 2e-3
+        for i in (codec.info("wheel_setpoints"), codec.info("arm_setpoints"))
+    )  # fmt: skip
+    assert steady_oc.min() >= cyclic_pct - setpoint_pct - 1e-9
+    assert steady_oc.max() <= model.peak_pct
+    assert stats_oc.bus_load_pct_mean < stats.bus_load_pct_mean
+    assert c.safe_state is None
+
+
+def test_setpoints_go_out_on_change_and_at_least_every_event_timer(make_plant) -> None:  # type: ignore[no-untyped-def]
+    """Each setpoint frame is sent when its values change, else after the DBC's 10 ms event
+    timer: never 10 ms without one (the drives' watchdog is 50 ms), and it is the values that
+    decide (a frame repeated within 10 ms carries new values)."""
+    codec = load_codec()
+    ids = {codec.info(n).frame_id: n for n in ("wheel_setpoints", "arm_setpoints")}
+    assert {codec.info(n).send_type for n in ids.values()} == {"OnChange"}
+    sent: dict[str, list[tuple[int, bytes]]] = {n: [] for n in ids.values()}
+    with make_plant() as plant, HilRig(plant, mission=ProfileMission()) as rig:
+        port = rig.controller.port
+        send = port.send
+
+        def spy(msg):  # type: ignore[no-untyped-def]
+            if msg.arbitration_id in ids:
+                sent[ids[msg.arbitration_id]].append((round(msg.timestamp * 1e9), bytes(msg.data)))
+            send(msg)
+
+        port.send = spy  # type: ignore[method-assign]
+        rig.run(2.0)
+        safe = rig.controller.safe_state
+    assert safe is None
+    for name, frames in sent.items():
+        stamps = np.array([t for t, _ in frames])
+        gaps = np.diff(stamps)
+        assert gaps.max() <= 10 * MS, name
+        assert len(frames) < 0.9 * 1000, name  # fewer than one per cycle over 2 s
+        for (t0, d0), (t1, d1) in itertools.pairwise(frames):
+            if t1 - t0 < 10 * MS:
+                assert d1 != d0, f"{name}: unchanged frame resent after {(t1 - t0) / MS} ms"
 
 
 def test_realtime_rig_runs_and_shuts_down(make_plant) -> None:  # type: ignore[no-untyped-def]

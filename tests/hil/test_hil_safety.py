@@ -29,10 +29,13 @@ def test_drive_watchdog_fires_when_setpoints_stop(make_plant) -> None:  # type: 
             trips = [d.watchdog_trips for d in (*net.wheels.drives, *net.arm.drives)]
             emcy = [e for e in c.safe_events if e.kind == "emcy"]
             held = net.arm.holding
+            last_setpoint = net.arm.drives[0].last_setpoint_ns
     assert trips == [1] * 10
     assert emcy and f"0x{int(EmcyCode.RPDO_TIMEOUT):04X}" in emcy[0].reason
-    # last setpoint at t_block - 2 ms, trip at > 50 ms, EMCY read at the next tick
-    assert 48 * MS < emcy[0].stamp_ns - t_block <= 54 * MS
+    # setpoints go out on change and at least every 10 ms: the drive's last one came at most
+    # 10 ms before the block; the trip at > 50 ms after it, EMCY read at the next tick
+    assert last_setpoint is not None and t_block - 10 * MS <= last_setpoint < t_block
+    assert 50 * MS < emcy[0].stamp_ns - last_setpoint <= 54 * MS
     assert c.safe_state == emcy[0].reason
     t, v, _, q = probe.arrays()
     assert v[t < t_block * 1e-9].max() > 0.25
@@ -66,14 +69,13 @@ def test_safe_state_when_one_drive_stops_reporting(make_plant) -> None:  # type:
     """One arm drive's feedback TPDO blocked: the stale-encoder check (20 ms) names it."""
     codec = load_codec()
     feedback_j4 = codec.info("arm_feedback", Node.ARM_J4).frame_id
-    with make_plant() as plant:
-        with HilRig(plant, mission=ProfileMission(DRIVING)) as rig:
-            rig.run_cycles(500)
-            assert rig.controller.safe_state is None
-            t_block = plant.time_ns
-            rig.block(feedback_j4)
-            rig.run_cycles(100)
-            c = rig.controller
+    with make_plant() as plant, HilRig(plant, mission=ProfileMission(DRIVING)) as rig:
+        rig.run_cycles(500)
+        assert rig.controller.safe_state is None
+        t_block = plant.time_ns
+        rig.block(feedback_j4)
+        rig.run_cycles(100)
+        c = rig.controller
     assert c.safe_state == f"no feedback from {Node.ARM_J4.dbc_name}"
     # the last feedback came with the SYNC of the cycle before the block: > 20 ms after it
     assert 18 * MS < c.safe_events[0].stamp_ns - t_block <= 24 * MS
