@@ -98,14 +98,10 @@ class ArmController:
         self.a_ref = np.zeros(6)
         self.q_target = np.zeros(6)  # last position-mode target
         self._v_prev = np.zeros(6)
-        self._qp = np.zeros(self.kin.model.nq)
-        self._cont = np.flatnonzero(cont)
-        self._rev = np.flatnonzero(~cont)
+        # pinocchio's configuration: an angle per revolute joint, (cos, sin) per continuous one
         model = self.kin.model
-        idx_q = np.array([model.joints[k].idx_q for k in range(1, 7)])
-        self._rev_q = idx_q[~cont]
-        self._cos_q = idx_q[cont]
-        self._sin_q = idx_q[cont] + 1
+        self._nq = model.nq
+        self._q_slots = [(int(model.joints[k].idx_q), bool(cont[k - 1])) for k in range(1, 7)]
         self.nonfinite_inputs = 0
 
     # ------------------------------------------------------------------ modes
@@ -185,43 +181,62 @@ class ArmController:
         q = q_ref.tolist()
         v = v_ref.tolist() if age > 0.0 and v_ref is not None else [0.0] * 6
         last = self.q_target.tolist()
-        out = []
+        lower, upper, vlim = self._lower, self._upper, self._vlim
+        out = [0.0] * 6
         for i in range(6):
-            vmax = self._vlim[i]
-            target = q[i] + min(max(v[i], -vmax), vmax) * age
-            step = vmax * dt
-            target = min(max(target, last[i] - step), last[i] + step)
-            out.append(min(max(target, self._lower[i]), self._upper[i]))
+            vmax = vlim[i]
+            vi = v[i]
+            target = q[i] + (-vmax if vi < -vmax else (vmax if vi > vmax else vi)) * age
+            lo, hi = last[i] - vmax * dt, last[i] + vmax * dt
+            target = lo if target < lo else (hi if target > hi else target)
+            out[i] = lower[i] if target < lower[i] else (upper[i] if target > upper[i] else target)
         return (out[0], out[1], out[2], out[3], out[4], out[5])
 
     def _torques(self, dt: float, q: F64, qd: F64, v_in: F64, g_base: F64) -> F64 | None:
-        v = _clip(v_in, -self.v_limit_rad_s, self.v_limit_rad_s)
-        q_next = self.q_ref + v * dt
-        # at a position limit the reference stops (no velocity pushing outward)
-        at_limit = (q_next < self.lower_rad) | (q_next > self.upper_rad)
-        if at_limit.any():
-            v = np.where(at_limit, 0.0, v)
-            q_next = self._clamp_q(q_next)
-        self.q_ref = q_next
-        if dt > 0.0:
-            a_raw = (v - self._v_prev) / dt
-            alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.accel_cutoff_hz * dt)
-            self.a_ref += alpha * (a_raw - self.a_ref)
-        self._v_prev = v
-        self.v_ref = v
-        e_max = self.config.max_position_error_rad
-        e = _clip(self.q_ref - q, -e_max, e_max)
-        a_cmd = self.a_ref + self.kp_per_s2 * e + self.kd_per_s * (v - qd)
+        """Velocity references integrated, differentiated and low-passed; RNEA + PD torques.
+
+        One pass over the six joints in plain floats (numpy's per-call cost on 6-vectors was
+        ~30 of the ~47 us this took): the same arithmetic, in the same order, as vectors."""
+        lower, upper, vlim = self._lower, self._upper, self._vlim
+        q_ref, v_prev, a_ref = self.q_ref.tolist(), self._v_prev.tolist(), self.a_ref.tolist()
+        q_meas, qd_meas, v_cmd = q.tolist(), qd.tolist(), v_in.tolist()
+        alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.accel_cutoff_hz * dt) if dt > 0 else 0
+        e_max, kp, kd = self.config.max_position_error_rad, self.kp_per_s2, self.kd_per_s
+        a_cmd = [0.0] * 6
+        for i in range(6):
+            lim = vlim[i]
+            v = v_cmd[i]
+            v = -lim if v < -lim else (lim if v > lim else v)
+            q_next = q_ref[i] + v * dt
+            # at a position limit the reference stops (no velocity pushing outward)
+            if q_next < lower[i]:
+                v, q_next = 0.0, lower[i]
+            elif q_next > upper[i]:
+                v, q_next = 0.0, upper[i]
+            q_ref[i] = q_next
+            if dt > 0.0:
+                a_ref[i] += alpha * ((v - v_prev[i]) / dt - a_ref[i])
+            v_prev[i] = v
+            e = q_next - q_meas[i]
+            e = -e_max if e < -e_max else (e_max if e > e_max else e)
+            a_cmd[i] = a_ref[i] + kp * e + kd * (v - qd_meas[i])
+        self.q_ref = np.array(q_ref)
+        self.a_ref = np.array(a_ref)
+        self._v_prev = np.array(v_prev)
+        self.v_ref = self._v_prev.copy()
         pin = self._pin
-        qp = self._qp
-        qp[self._rev_q] = q[self._rev]
-        qc = q[self._cont]
-        qp[self._cos_q] = np.cos(qc)
-        qp[self._sin_q] = np.sin(qc)
+        qp = [0.0] * self._nq
+        for qi, (slot, continuous) in zip(q_meas, self._q_slots, strict=True):
+            if continuous:
+                qp[slot], qp[slot + 1] = math.cos(qi), math.sin(qi)
+            else:
+                qp[slot] = qi
         model = self.kin.model
         g = np.asarray(g_base, dtype=float)
         model.gravity.linear = g if _finite(g) else np.array([0.0, 0.0, -9.81])
-        tau = np.asarray(pin.rnea(model, self.kin.data, qp, qd, a_cmd), dtype=float)
+        tau = np.asarray(
+            pin.rnea(model, self.kin.data, np.array(qp), qd, np.array(a_cmd)), dtype=float
+        )
         if not _finite(tau):
             return None
         return _clip(tau, -self.tau_limit_nm, self.tau_limit_nm)
