@@ -200,7 +200,7 @@ class ArmController:
         lower, upper, vlim = self._lower, self._upper, self._vlim
         q_ref, v_prev, a_ref = self.q_ref.tolist(), self._v_prev.tolist(), self.a_ref.tolist()
         q_meas, qd_meas, v_cmd = q.tolist(), qd.tolist(), v_in.tolist()
-        alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.accel_cutoff_hz * dt) if dt > 0 else 0
+        alpha = 1.0 - math.exp(-2.0 * math.pi * self.config.accel_cutoff_hz * dt) if dt > 0 else 0.0
         e_max, kp, kd = self.config.max_position_error_rad, self.kp_per_s2, self.kd_per_s
         a_cmd = [0.0] * 6
         for i in range(6):
