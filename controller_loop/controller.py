@@ -88,6 +88,7 @@ _ARM_SIGNAL_NAMES = {
 }
 _WHEEL_SIGNAL_NAMES = tuple(f"{n.dbc_name}_velocity_rad_s" for n in WHEEL_NODES)
 _SETPOINT_FRAMES = ("wheel_setpoints", "arm_setpoints")  # slots of Controller._last_setpoints
+_WHEEL_SLOT, _ARM_SLOT = range(len(_SETPOINT_FRAMES))
 STANDARD_GRAVITY_BASE = (0.0, 0.0, -9.81)
 
 
@@ -558,13 +559,13 @@ class Controller:
                 else 1 << 62
             )
             wheels = self._wheel_command(refs, age, safe)
-            if self._setpoint_due(0, wheels, now_ns):
+            if self._setpoint_due(_WHEEL_SLOT, wheels, now_ns):
                 wheel_signals = dict(zip(_WHEEL_SIGNAL_NAMES, wheels, strict=True))
                 send(encode("wheel_setpoints", None, wheel_signals, stamp_ns=now_ns))
                 sent += 1
             if all(self._arm_seen):
                 arm = self._arm_command(refs, age, safe)
-                if self._setpoint_due(1, arm, now_ns):
+                if self._setpoint_due(_ARM_SLOT, arm, now_ns):
                     signals: dict[str, float] = dict(
                         zip(_ARM_SIGNAL_NAMES[int(arm.mode)], arm.values, strict=True)
                     )
