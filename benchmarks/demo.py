@@ -60,4 +60,9 @@ def run(mode: str = "default", hal_routine: str = "paper") -> dict[str, Any]:
             for loc, v in sorted(res[head]["locations"].items())
         }
         out[head]["failed_dots"] = len(res[head]["failed_dots"])
+        # the same dots against the simulator's exact marker tip (no total-station noise)
+        out[f"{head}_true"] = {
+            loc: {k: v[k] for k in ("mean_abs_mm", "mean_rel_mm", "max_abs_mm", "n")}
+            for loc, v in sorted(res[head].get("locations_true", {}).items())
+        }
     return out

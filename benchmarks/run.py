@@ -79,6 +79,14 @@ TARGETS: list[tuple[str, str, str, float, str]] = [
         for key, goal, what in (("mean_abs_mm", 2.0, "mean absolute"),
                                 ("mean_rel_mm", 1.0, "mean relative"))
     ],
+    # the same dots against the simulator's exact tips: the robot without the instrument
+    *[
+        (bench, f"calibrated_true.{loc}.mean_rel_mm", "<=", 1.0,
+         f"issue 7: calibrated head{how}, {loc}, mean relative, exact dots [mm]")
+        for bench, how in (("benchmarks.demo", ""),
+                           ("benchmarks.demo_planned", ", planned HAL routine"))
+        for loc in "ABC"
+    ],
 ]  # fmt: skip
 
 

@@ -170,6 +170,12 @@ class Recorder:
         msg = m.point_stamped_msg(stamp_ns, topics.MAP_FRAME, point_m)
         self.writer.write(topics.GT_TOTAL_STATION, msg, stamp_ns)
 
+    def ground_truth_placement(self, stamp_ns: int, point_m: F64) -> None:
+        """The placed dot exactly (the marker tip the total station measures, without its
+        noise): scores the robot apart from the instrument."""
+        msg = m.point_stamped_msg(stamp_ns, topics.MAP_FRAME, point_m)
+        self.writer.write(topics.GT_PLACEMENT, msg, stamp_ns)
+
     # ------------------------------------------------------------------ mission events
     def task_status(
         self,

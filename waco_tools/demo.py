@@ -158,9 +158,10 @@ def _simulate_unit(unit: Unit, scenario: str, out_dir: str) -> dict[str, Any]:
     # by the parent after the last unit: one pass over the log, no ground-truth trajectory
     runs = None
     if unit.heads:
-        from waco_tools.evaluation.logs import read_runs
+        from waco_tools.evaluation.logs import read_runs_by_truth
 
-        runs = read_runs(path, [name for name, _ in unit.heads], ground_truth=False)
+        # {truth: {head: RunData}}: the total station's points and the exact ones
+        runs = read_runs_by_truth(path, [name for name, _ in unit.heads], ground_truth=False)
     return {
         "unit": unit.name,
         "log": str(path),
@@ -320,6 +321,19 @@ def evaluate_head(
     return summary
 
 
+def true_locations(runs: list[Any]) -> dict[str, Any]:
+    """Table I of ``runs`` scored against the simulator's exact dots (``RunData`` read with
+    ``truth="simulator"``): the robot's own errors, without the total station's noise."""
+    from waco_tools.evaluation.placement import evaluate_placements
+    from waco_tools.evaluation.report import summary_dict
+
+    placements = [pl for r in runs for pl in r.placements]
+    if not placements:
+        return {}
+    locations: dict[str, Any] = summary_dict(evaluate_placements(placements), None)["locations"]
+    return locations
+
+
 def run_demo(
     out_dir: Path,
     mode: Mode = "default",
@@ -383,9 +397,13 @@ def run_demo(
         out["loop"] = replay
     for head in HEADS:
         say(f"evaluating the {head} head ...")
-        out[head] = evaluate_head(head, [sim["runs"][head] for sim in sims], out_dir, trajectory)
+        runs = [sim["runs"]["total_station"][head] for sim in sims]
+        out[head] = evaluate_head(head, runs, out_dir, trajectory)
+        exact = [sim["runs"]["simulator"][head] for sim in sims]
+        out[head]["locations_true"] = true_locations(exact)
     out["total_station_floor_mm"] = total_station_floor_mm()
     out["locations"] = out["calibrated"]["locations"]
+    out["locations_true"] = out["calibrated"]["locations_true"]
     out["ape_rmse_m"] = out["calibrated"]["ape_rmse_m"]
     out["wall_s"] = round(time.perf_counter() - t0, 1)
     write_json_atomic(out_dir / "demo.json", out)

@@ -15,16 +15,22 @@ def _f(v: float | None) -> str:
 def _table(title: str, summary: dict[str, Any]) -> list[str]:
     from waco_tools.evaluation.table import PAPER_TABLE_I
 
-    header = "| location | mean abs [mm] | paper | mean rel [mm] | paper | max abs [mm] | n |"
-    lines = [title, "", header, "|---|---|---|---|---|---|---|"]
+    header = (
+        "| location | mean abs [mm] | paper | mean rel [mm] | paper | max abs [mm] | n "
+        "| true abs [mm] | true rel [mm] |"
+    )
+    lines = [title, "", header, "|---|---|---|---|---|---|---|---|---|"]
+    exact = summary.get("locations_true", {})
     for loc in sorted(summary["locations"]):
         s = summary["locations"][loc]
         paper = PAPER_TABLE_I.get(loc)
         p_abs = None if paper is None else paper.mean_abs_mm
         p_rel = None if paper is None else paper.mean_rel_mm
+        t = exact.get(loc, {})
         lines.append(
             f"| {loc} | {_f(s['mean_abs_mm'])} | {_f(p_abs)} | {_f(s['mean_rel_mm'])} | "
-            f"{_f(p_rel)} | {_f(s['max_abs_mm'])} | {s['n']} |"
+            f"{_f(p_rel)} | {_f(s['max_abs_mm'])} | {s['n']} | {_f(t.get('mean_abs_mm'))} | "
+            f"{_f(t.get('mean_rel_mm'))} |"
         )
     ape = summary.get("ape_rmse_m")
     lines += [
@@ -106,7 +112,8 @@ def demo(
             "",
             f"Measurement floor (total station sigma {floor['sigma_mm']:.2f} mm per axis): a "
             f"perfect robot would score {floor['abs']:.2f} mm absolute, {floor['rel']:.2f} mm "
-            "relative.",
+            "relative. true: the same dots against the simulator's exact marker tip (the "
+            "robot's own error).",
         ]
     loop = result.get("loop")
     if loop is not None:

@@ -50,6 +50,14 @@ import click
     default=None,
     help="Paired experiments (one dot per head calibration): score this head's placements.",
 )
+@click.option(
+    "--truth",
+    type=click.Choice(["total-station", "simulator"]),
+    default="total-station",
+    show_default=True,
+    help="What the placed dots are: the total station's measurement (the paper's ground "
+    "truth, with its noise) or the simulator's exact marker tip (simulated runs only).",
+)
 @click.option("--no-figures", is_flag=True, help="Skip the PNG figures.")
 def evaluate(
     run_log: Path,
@@ -60,17 +68,19 @@ def evaluate(
     max_time_diff_ms: float,
     align: str,
     head: str | None,
+    truth: str,
     no_figures: bool,
 ) -> None:
     """Score RUN_LOG (a simulated or recorded run) and replay RESULTS against ground truth."""
     from waco_tools.cli.common import write_json_atomic
     from waco_tools.errors import EvaluationError
-    from waco_tools.evaluation.logs import read_estimate, read_run
+    from waco_tools.evaluation.logs import Truth, read_estimate, read_run
     from waco_tools.evaluation.placement import evaluate_placements
     from waco_tools.evaluation.report import TABLE_I_MD, build_report, summary_dict, write_report
     from waco_tools.evaluation.trajectory import Alignment, evaluate_trajectory
 
-    run = read_run(run_log, head=head)
+    placement_truth: Truth = "simulator" if truth == "simulator" else "total_station"
+    run = read_run(run_log, head=head, truth=placement_truth)
     placements = (
         evaluate_placements(run.placements, tolerance_m=tolerance_mm * 1e-3)
         if run.placements
@@ -92,11 +102,15 @@ def evaluate(
         raise EvaluationError(
             f"{run_log}: nothing to score (no placed dots; pass a replay result for the trajectory)"
         )
-    report = build_report(placements, trajectory, title=f"waco evaluation of {run_log.name}",
-                          figures=not no_figures)  # fmt: skip
+    against = "the simulator's exact dots" if truth == "simulator" else "the total station"
+    title = f"waco evaluation of {run_log.name}"
+    if placements is not None:
+        title += f" (placements against {against})"
+    report = build_report(placements, trajectory, title=title, figures=not no_figures)
     written = write_report(report, out_dir)
     summary = dict(summary_dict(placements, trajectory))
     summary["failed_dots"] = [{"dot": d, "reason": r} for d, r in run.failed]
+    summary["truth"] = placement_truth
     if head is not None:
         summary["head"] = head
     if json_path is not None:

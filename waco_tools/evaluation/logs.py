@@ -4,6 +4,11 @@ Evaluation may read ground truth (it is the one place that must): the run log's
 ``/ground_truth/total_station`` (placed dots, paired with ``/tasks/status`` by stamp) and
 ``/ground_truth/base_pose``; the commanded dots come from ``/tasks``; estimated trajectories
 from replay results (``/estimate/base_pose``).
+
+Placements are scored against one of two truths: ``"total_station"`` (the paper's: the
+instrument's measurement, with its noise) or ``"simulator"`` (``/ground_truth/placement``,
+the exact marker tip at the same instant; simulated runs only): the difference is the
+instrument's share of the errors.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +30,9 @@ from waco_tools.io import topics
 from waco_tools.io.log import LogReader
 
 F64 = NDArray[np.float64]
+Truth = Literal["total_station", "simulator"]
+TRUTHS: tuple[Truth, ...] = ("total_station", "simulator")
+_TRUTH_TOPIC = {"total_station": topics.GT_TOTAL_STATION, "simulator": topics.GT_PLACEMENT}
 _EZ = np.array([0.0, 0.0, 1.0])
 
 
@@ -58,25 +66,45 @@ def _trajectory(stamps: list[int], poses: list[F64], name: str) -> Trajectory | 
     )
 
 
-def read_run(path: str | Path, head: str | None = None) -> RunData:
-    """Placements (commanded vs total station) and the ground-truth trajectory of a run.
+def read_run(path: str | Path, head: str | None = None, truth: Truth = "total_station") -> RunData:
+    """Placements (commanded vs ``truth``: the total station's points or the simulator's)
+    and the ground-truth trajectory of a run.
 
     A paired experiment places each dot once per head calibration (``/tasks/status`` field
     ``head``): pick one with ``head``. Without it such a log is an error (the placements of
     different heads must not be mixed in one table); failures reported before the heads were
     told apart (empty ``head``) count for every head.
     """
-    return read_runs(path, [head])[head]
+    return read_runs(path, [head], truth=truth)[head]
 
 
 def read_runs(
-    path: str | Path, heads: Sequence[str | None], *, ground_truth: bool = True
+    path: str | Path,
+    heads: Sequence[str | None],
+    *,
+    ground_truth: bool = True,
+    truth: Truth = "total_station",
 ) -> dict[str | None, RunData]:
     """:func:`read_run` for each of ``heads`` from one pass over the log; with
-    ``ground_truth=False`` the ground-truth trajectory is not read (``None``)."""
+    ``ground_truth=False`` the ground-truth trajectory is not read (``None``); ``truth``: what
+    the placed dots are (see the module notes)."""
+    return read_runs_by_truth(path, heads, (truth,), ground_truth=ground_truth)[truth]
+
+
+def read_runs_by_truth(
+    path: str | Path,
+    heads: Sequence[str | None],
+    truths: Sequence[Truth] = TRUTHS,
+    *,
+    ground_truth: bool = True,
+) -> dict[Truth, dict[str | None, RunData]]:
+    """:func:`read_runs` for each of ``truths`` from one pass over the log."""
     path = Path(path)
+    for truth in truths:
+        if truth not in _TRUTH_TOPIC:
+            raise EvaluationError(f"unknown placement truth {truth!r}: one of {list(TRUTHS)}")
     log = _read_log(path, ground_truth)
-    return {head: _run_of(path, log, head) for head in heads}
+    return {t: {head: _run_of(path, log, head, t) for head in heads} for t in truths}
 
 
 @dataclass
@@ -84,6 +112,7 @@ class _LogContents:
     tasks: dict[str, Any] = field(default_factory=dict)
     status: dict[int, Any] = field(default_factory=dict)
     station: dict[int, F64] = field(default_factory=dict)
+    exact: dict[int, F64] | None = None  # /ground_truth/placement, when the log has it
     gt_stamps: list[int] = field(default_factory=list)
     gt_poses: list[F64] = field(default_factory=list)
     metadata: dict[str, str] = field(default_factory=dict)
@@ -95,10 +124,12 @@ def _read_log(path: Path, ground_truth: bool) -> _LogContents:
         available = set(reader.topics())
         if topics.TASKS not in available:
             raise EvaluationError(f"{path}: no {topics.TASKS} topic: not a waco run log")
-        candidates = (topics.TASKS, topics.TASK_STATUS, topics.GT_TOTAL_STATION) + (
-            (topics.GT_BASE_POSE,) if ground_truth else ()
-        )
+        candidates = (
+            topics.TASKS, topics.TASK_STATUS, topics.GT_TOTAL_STATION, topics.GT_PLACEMENT
+        ) + ((topics.GT_BASE_POSE,) if ground_truth else ())  # fmt: skip
         wanted = [t for t in candidates if t in available]
+        if topics.GT_PLACEMENT in available:
+            out.exact = {}
         for topic, _stamp_ns, msg in reader.messages(wanted):
             if topic == topics.TASKS:
                 for t in m.task_array_to_list(msg):
@@ -108,6 +139,10 @@ def _read_log(path: Path, ground_truth: bool) -> _LogContents:
             elif topic == topics.GT_TOTAL_STATION:
                 p = m.point_stamped_to_array(msg)
                 out.station[p.stamp_ns] = p.p_m
+            elif topic == topics.GT_PLACEMENT:
+                p = m.point_stamped_to_array(msg)
+                assert out.exact is not None
+                out.exact[p.stamp_ns] = p.p_m
             else:
                 pose = m.pose_stamped_to_T(msg)
                 out.gt_stamps.append(pose.stamp_ns)
@@ -116,8 +151,17 @@ def _read_log(path: Path, ground_truth: bool) -> _LogContents:
     return out
 
 
-def _run_of(path: Path, log: _LogContents, head: str | None) -> RunData:
-    tasks, status, station = log.tasks, log.status, log.station
+def _run_of(path: Path, log: _LogContents, head: str | None, truth: Truth) -> RunData:
+    tasks, status = log.tasks, log.status
+    if truth == "simulator":
+        if log.exact is None:
+            raise EvaluationError(
+                f"{path}: no {topics.GT_PLACEMENT} topic (a real run, or an older simulated "
+                "log): score against the total station instead"
+            )
+        station = log.exact
+    else:
+        station = log.station
     placements: list[Placement] = []
     failed: list[tuple[str, str]] = []
     repeats: dict[str, int] = defaultdict(int)
@@ -145,7 +189,8 @@ def _run_of(path: Path, log: _LogContents, head: str | None) -> RunData:
             continue
         if stamp_ns not in station:
             raise EvaluationError(
-                f"{path}: dot {dot_id!r} placed at {stamp_ns} ns has no total-station point"
+                f"{path}: dot {dot_id!r} placed at {stamp_ns} ns has no point on "
+                f"{_TRUTH_TOPIC[truth]}"
             )
         task = tasks[dot_id]
         T_cmd = task.T_map_tool

@@ -13,6 +13,8 @@ TASKS = "/tasks"
 CAN_FRAMES = "/can/frames"
 GT_BASE_POSE = "/ground_truth/base_pose"
 GT_TOTAL_STATION = "/ground_truth/total_station"
+# the marker tip where the total station measured it, exactly (simulation only)
+GT_PLACEMENT = "/ground_truth/placement"
 GT_PREFIX = "/ground_truth/"
 
 # results of `waco replay`

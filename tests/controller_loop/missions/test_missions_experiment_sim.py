@@ -43,6 +43,12 @@ def test_the_dot_is_placed_within_2_mm_by_the_total_station(unit_run: dict[str, 
     # the evaluation reads the same placement back from the log
     (placement,) = read_run(unit_run["log"]).placements
     assert placement.placed_xyz_m == pytest.approx(task["placed_xyz"])
+    # and the simulator's exact dot: the measured one is within the total station's noise of it
+    (exact,) = read_run(unit_run["log"], truth="simulator").placements
+    sigma_m = unit_run["loaded"].spec.sensors.total_station.sigma_m
+    noise_m = np.asarray(placement.placed_xyz_m) - exact.placed_xyz_m
+    assert 0.0 < np.linalg.norm(noise_m) < 5.0 * sigma_m, noise_m
+    assert exact.commanded_xyz_m == pytest.approx(placement.commanded_xyz_m)
     assert 5.0 < unit_run["summary"]["mission_s"] < 40.0
 
 

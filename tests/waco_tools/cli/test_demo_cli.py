@@ -36,6 +36,14 @@ def test_quick_demo_runs_and_prints_table_i_twice(demo_run: dict[str, Any]) -> N
     assert summary["ape_rmse_m"] is not None and summary["ape_rmse_m"] < 0.01
     for head in ("uncalibrated", "calibrated"):
         assert (Path(summary[head]["report"]) / "report.md").exists()
+    # the same dots against the simulator's exact tips: one dot each, and (the total station's
+    # noise is 0.75 mm per axis) never identical to the measured errors
+    exact = summary["locations_true"]
+    assert set(exact) == {"A", "B", "C"} and all(v["n"] == 1 for v in exact.values())
+    for loc, v in exact.items():
+        measured = summary["locations"][loc]["mean_abs_mm"]
+        assert 0.0 < abs(v["mean_abs_mm"] - measured) < 5.0, (loc, v, measured)
+    assert "true abs [mm]" in text
 
 
 @pytest.mark.slow

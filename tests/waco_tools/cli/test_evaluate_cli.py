@@ -30,7 +30,9 @@ def _status(stamp_ns: int, dot_id: str, status: str, T: np.ndarray, head: str = 
     )  # fmt: skip
 
 
-def write_run(path: Path, shift_m: np.ndarray) -> None:
+def write_run(path: Path, shift_m: np.ndarray, exact_shift_m: np.ndarray | None = None) -> None:
+    """Nine dots (the last failed), measured ``shift_m`` off; with ``exact_shift_m`` the
+    simulator's exact dots too."""
     dots = []
     for i in range(9):
         p = np.array([2.0 + 0.05 * (i % 3), 0.15, 1.0 + 0.05 * (i // 3)])
@@ -53,6 +55,9 @@ def write_run(path: Path, shift_m: np.ndarray) -> None:
                 continue
             w.write(topics.TASK_STATUS, _status(t, dot_id, "placed", T), t)
             w.write(topics.GT_TOTAL_STATION, m.point_stamped_msg(t, "map", T[:3, 3] + shift_m), t)
+            if exact_shift_m is not None:
+                exact = m.point_stamped_msg(t, "map", T[:3, 3] + exact_shift_m)
+                w.write(topics.GT_PLACEMENT, exact, t)
 
 
 def write_result(path: Path, offset_m: np.ndarray) -> None:
@@ -133,3 +138,30 @@ def test_paired_heads_are_scored_one_at_a_time(tmp_path: Path) -> None:
     )
     assert r.exit_code != 0
     assert "no placements with head calibration 'nope'" in str(r.exception) + r.output
+
+
+def test_truth_simulator_scores_the_exact_dots(tmp_path: Path) -> None:
+    run = tmp_path / "run.mcap"
+    # measured 5 mm off in the wall plane, exactly 1 mm off laterally plus 7 mm in depth
+    write_run(run, np.array([0.004, 0.0, -0.003]), np.array([0.001, -0.007, 0.0]))
+    for truth, mm in (("total-station", 5.0), ("simulator", 1.0)):
+        js = tmp_path / f"{truth}.json"
+        r = CliRunner().invoke(
+            cli, ["evaluate", str(run), "--out", str(tmp_path / truth), "--truth", truth,
+                  "--json", str(js), "--no-figures"],
+        )  # fmt: skip
+        assert r.exit_code == 0, r.output
+        summary = json.loads(js.read_text())
+        assert summary["truth"] == truth.replace("-", "_")
+        assert summary["locations"]["A"]["mean_abs_mm"] == pytest.approx(mm, abs=1e-6)
+        assert summary["locations"]["A"]["n"] == 8
+
+
+def test_truth_simulator_without_exact_dots_is_a_clear_error(tmp_path: Path) -> None:
+    run = tmp_path / "run.mcap"
+    write_run(run, np.array([0.004, 0.0, -0.003]))  # a real run: total station only
+    out = tmp_path / "o"
+    r = CliRunner().invoke(cli, ["evaluate", str(run), "--out", str(out), "--truth", "simulator"])
+    assert r.exit_code != 0
+    assert f"{run}: no /ground_truth/placement topic" in str(r.exception) + r.output
+    assert not out.exists()
