@@ -71,7 +71,13 @@ from controller_loop.planning.interpolation import (
     plan_pose_motion,
     quintic_profile,
 )
-from controller_loop.planning.mpc import MpcConfig, MpcLimits, WholeBodyMpc, state_vector
+from controller_loop.planning.mpc import (
+    MpcConfig,
+    MpcLimits,
+    MpcWeights,
+    WholeBodyMpc,
+    state_vector,
+)
 from controller_loop.planning.occupancy import Footprint, OccupancyConfig, OccupancyGrid
 from controller_loop.planning.paths import BaseTrajectory, PathClock, angle_diff
 from controller_loop.planning.rrt_star import FootprintChecker, NavigationPlanner, RrtStarConfig
@@ -131,16 +137,25 @@ class ManagerConfig:
 
     rate_hz: float = 100.0
     # ---- navigation
-    nav_speed_m_s: float = 0.6  # nominal speed of the timed base path
-    nav_yaw_rate_rad_s: float = 0.9
+    # the timed base path: each turn and segment a rest-to-rest motion at these nominal rates
+    # and the base controller's acceleration limits (a reference the base can follow, so the
+    # MPC tracks it closely: see mpc below)
+    nav_speed_m_s: float = 0.8
+    nav_yaw_rate_rad_s: float = 1.2
+    nav_accel_m_s2: float = 0.5
+    nav_alpha_rad_s2: float = 1.0
     staging_m: float = 0.35  # navigation goal: this far behind the HAL stance
     approach_m: float = 0.5  # tool this close to its target (and heading aligned): approach
     approach_heading_deg: float = 15.0
     arrive_m: float = 0.15  # a pose goal is reached within this ...
     arrive_heading_deg: float = 10.0  # ... and this
-    # navigating, the base standing still this long short of the goal replans from where it
-    # is, at most end_replans times per goal
+    # navigating, a base that made no progress for nav_stall_s (along its path by
+    # nav_progress_s, or toward the goal by nav_progress_m or nav_progress_deg) replans from
+    # where it is, at most end_replans times per goal
     nav_stall_s: float = 1.0
+    nav_progress_s: float = 0.1
+    nav_progress_m: float = 0.02
+    nav_progress_deg: float = 2.0
     end_replans: int = 3
     # the footprint (base + carried arm) is grown by this for planning, and by the smaller
     # check margin when the remaining path is checked at map updates: the hysteresis keeps a
@@ -170,9 +185,15 @@ class ManagerConfig:
     )
     scan_stride: int = 1  # every n-th point of a sweep (as the robot computer gives it)
     # ---- whole-body approach (MPC)
+    # Q_j (base-path tracking, alpha = 0): with unit weights on pose error and input the 1 s
+    # horizon tracks like a first-order lag of ~1.3 s (0.8 m behind at 0.6 m/s, then creeping
+    # 0.02 m/s toward the path's end for seconds); 16 on x, y and yaw makes it ~0.25 s.
+    # Measured on six experiments of the paper site: navigation 68 -> 56 s in all
     mpc: MpcConfig = field(
         default_factory=lambda: MpcConfig(
-            nominal_ee_speed_m_s=0.35, limits=MpcLimits(v_max_m_s=0.65, omega_max_rad_s=1.0)
+            nominal_ee_speed_m_s=0.35,
+            limits=MpcLimits(v_max_m_s=0.85, omega_max_rad_s=1.3),
+            weights=MpcWeights(Q_j=(16.0, 16.0, 16.0) + (1.0,) * 6),
         )
     )
     hal_switch_m: float = 0.05  # approach -> hal within this ...
@@ -623,7 +644,9 @@ class Manager:
         self._errors: deque[tuple[int, float]] = deque()
         self._backoff_from: F64 | None = None
         self._end_replans = 0
-        self._nav_still_since: int | None = None
+        # navigation progress: (since [ns], furthest along the path [s], closest to the goal
+        # [m], smallest heading error [rad])
+        self._nav_best: tuple[int, float, float, float] | None = None
         self._routine: _HalRoutine | None = None
         self._contact_ns: int | None = None
         self._hold_q: F64 | None = None
@@ -767,7 +790,9 @@ class Manager:
 
     def _follow(self, path: Any, how: str) -> None:
         c = self.cfg
-        self._traj = BaseTrajectory.from_path(path, c.nav_speed_m_s, c.nav_yaw_rate_rad_s)
+        self._traj = BaseTrajectory.from_path(
+            path, c.nav_speed_m_s, c.nav_yaw_rate_rad_s, c.nav_accel_m_s2, c.nav_alpha_rad_s2
+        )
         self._clock = PathClock(self._traj)
         self._nav_deadline_ns = self._t_ns + round(
             (2.0 * self._traj.duration_s + c.nav_timeout_extra_s) * _NS
@@ -848,18 +873,15 @@ class Manager:
         elif self._clock.finished and dist < c.arrive_m and dyaw < np.deg2rad(c.arrive_heading_deg):
             self._next_goal(state, f"{self._goal_name()} reached")
             return References(arm_mode=ArmRefMode.HOLD)
-        if not self._still(state):
-            self._nav_still_since = None
-        elif self._nav_still_since is None:
-            self._nav_still_since = self._t_ns
-        elif (self._t_ns - self._nav_still_since) / _NS >= c.nav_stall_s:
+        if self._nav_stalled(dist, dyaw):
             # the base stopped short of the goal with the path's reference ahead of it (e.g.
             # beside the path's end: a skid-steer base cannot move sideways, and the MPC's 1 s
-            # horizon sees no way there): plan again from here (turn, drive, turn), a few times
+            # horizon sees no way there), or dithers there without getting closer: plan again
+            # from here (turn, drive, turn), a few times
             if self._end_replans >= c.end_replans:
                 raise _GoalFailedError(f"navigation: stopped {dist:.2f} m from the goal")
             self._end_replans += 1
-            self._nav_still_since = None
+            self._nav_best = None
             why = f"stopped {dist:.2f} m / {np.rad2deg(dyaw):.0f} deg from the goal"
             self._replan(pose, goal_xy, goal_yaw, why)
         dt = 0.0 if self._last_update_ns is None else (self._t_ns - self._last_update_ns) / _NS
@@ -868,6 +890,34 @@ class Manager:
         ref = self.mpc.base_reference(self._traj, t_ref, self._carry_posture())
         sol = self.mpc.solve(state_vector(self._belief(state), q), ref, self._t_ns)
         return sol.references()
+
+    def _nav_stalled(self, dist_m: float, dyaw_rad: float) -> bool:
+        """No progress for ``nav_stall_s``: neither along the path (the clock's located
+        time, by ``nav_progress_s``) nor toward the goal pose (by ``nav_progress_m`` or
+        ``nav_progress_deg``). A base standing still makes none; so does one dithering in
+        place above the standing-still thresholds (seen at a path's end beside the goal)."""
+        c = self.cfg
+        assert self._clock is not None
+        t_path = self._clock.t_robot_s
+        best = self._nav_best
+        if (
+            best is None
+            or t_path > best[1] + c.nav_progress_s
+            or dist_m < best[2] - c.nav_progress_m
+            or dyaw_rad < best[3] - np.deg2rad(c.nav_progress_deg)
+        ):
+            self._nav_best = (
+                (self._t_ns, t_path, dist_m, dyaw_rad)
+                if best is None
+                else (
+                    self._t_ns,
+                    max(t_path, best[1]),
+                    min(dist_m, best[2]),
+                    min(dyaw_rad, best[3]),
+                )
+            )
+            return False
+        return self._t_ns - best[0] >= c.nav_stall_s * _NS
 
     # ------------------------------------------------------------------ approach
     def _approach(self, state: RobotState) -> References:

@@ -100,10 +100,38 @@ class BasePath:
         return np.concatenate(out)
 
 
+def rest_to_rest(
+    distance: float, v_max: float, a_max: float, jerk_max: float, step_s: float
+) -> tuple[F64, F64]:
+    """(t [s], s) of ruckig's time-optimal jerk-limited motion over ``distance`` from rest
+    to rest, sampled every ``step_s`` and at the end (s in the units of ``distance``)."""
+    import ruckig
+
+    otg = ruckig.Ruckig(1)
+    inp = ruckig.InputParameter(1)
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
+    inp.target_position, inp.target_velocity, inp.target_acceleration = [distance], [0.0], [0.0]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v_max], [a_max], [jerk_max]
+    traj = ruckig.Trajectory(1)
+    result = otg.calculate(inp, traj)
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise PlanningError(f"ruckig could not time a {distance:.3g} motion: {result}")
+    duration = float(traj.duration)
+    t = np.append(np.arange(1, int(duration / step_s) + 1) * step_s, duration)
+    t = t[np.r_[np.diff(t) > 1e-9, True]]  # the end once
+    s = np.array([traj.at_time(float(ti))[0][0] for ti in t])
+    s[-1] = distance
+    return t, s
+
+
 @dataclass(frozen=True)
 class BaseTrajectory:
     """A base path timed at nominal speeds: piecewise-linear (t [s], x, y, yaw) breakpoints,
-    yaw unwrapped (continuous)."""
+    yaw unwrapped (continuous).
+
+    Without acceleration limits every turn and segment runs at its nominal rate from start to
+    end (a reference no base can follow at the corners: a tracker lags it); with them, each is
+    a rest-to-rest motion timed by ruckig (jerk-limited), sampled densely."""
 
     path: BasePath
     stamps_s: F64  # (B,) breakpoint times from the path start
@@ -112,24 +140,54 @@ class BaseTrajectory:
     yaw_rate_rad_s: float
 
     @classmethod
-    def from_path(cls, path: BasePath, speed_m_s: float, yaw_rate_rad_s: float) -> BaseTrajectory:
-        """Drive each segment at ``speed_m_s``, turn at each vertex at ``yaw_rate_rad_s``."""
+    def from_path(
+        cls,
+        path: BasePath,
+        speed_m_s: float,
+        yaw_rate_rad_s: float,
+        accel_m_s2: float | None = None,
+        alpha_rad_s2: float | None = None,
+        *,
+        jerk_per_accel_1_s: float = 5.0,
+        step_s: float = 0.05,
+    ) -> BaseTrajectory:
+        """Drive each segment at ``speed_m_s``, turn at each vertex at ``yaw_rate_rad_s``;
+        with ``accel_m_s2`` and ``alpha_rad_s2`` each starts and ends at rest (jerk limits:
+        ``jerk_per_accel_1_s`` times the acceleration limits)."""
         if not (speed_m_s > 0.0 and yaw_rate_rad_s > 0.0):
             raise PlanningError("nominal base speed and yaw rate must be > 0")
+        limited = accel_m_s2 is not None or alpha_rad_s2 is not None
+        if limited and not (
+            accel_m_s2 is not None and accel_m_s2 > 0.0
+            and alpha_rad_s2 is not None and alpha_rad_s2 > 0.0
+            and jerk_per_accel_1_s > 0.0 and step_s > 0.0
+        ):  # fmt: skip
+            raise PlanningError("base acceleration limits must both be given and > 0")
         w = path.waypoints_xy_m
         t, yaw = 0.0, path.start_yaw_rad
         stamps, poses = [0.0], [(w[0, 0], w[0, 1], yaw)]
+
+        def motion(length: float, v: float, a: float | None) -> tuple[F64, F64]:
+            """(times from the motion's start, fraction done) of one turn or segment."""
+            if a is None:
+                return np.array([length / v]), np.array([1.0])
+            tt, s = rest_to_rest(length, v, a, a * jerk_per_accel_1_s, step_s)
+            return tt, s / length
+
         for i, (h_in, h_out) in enumerate(path.vertex_turns()):
             turn = angle_diff(h_out, h_in)
             if abs(turn) > 1e-12:
-                t += abs(turn) / yaw_rate_rad_s
+                tt, f = motion(abs(turn), yaw_rate_rad_s, alpha_rad_s2)
+                stamps.extend((t + tt).tolist())
+                poses.extend((w[i, 0], w[i, 1], yaw + turn * fk) for fk in f.tolist())
+                t += float(tt[-1])
                 yaw += turn
-                stamps.append(t)
-                poses.append((w[i, 0], w[i, 1], yaw))
             if i + 1 < len(w):
-                t += float(np.hypot(*(w[i + 1] - w[i]))) / speed_m_s
-                stamps.append(t)
-                poses.append((w[i + 1, 0], w[i + 1, 1], yaw))
+                d = w[i + 1] - w[i]
+                tt, f = motion(float(np.hypot(*d)), speed_m_s, accel_m_s2)
+                stamps.extend((t + tt).tolist())
+                poses.extend((w[i, 0] + d[0] * fk, w[i, 1] + d[1] * fk, yaw) for fk in f.tolist())
+                t += float(tt[-1])
         return cls(path, np.array(stamps), np.array(poses), speed_m_s, yaw_rate_rad_s)
 
     @property

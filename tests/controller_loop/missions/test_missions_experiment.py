@@ -147,7 +147,7 @@ class Run:
     mission: ExperimentMissionRunner
     events: list[MissionEvent]
     placed: dict[str, F64]  # dot id -> where the tip touched the wall (truth)
-    poses: list[tuple[int, str, float, float]]  # (t_ns, phase, x, y) every update
+    poses: list[tuple[int, str, float, float, float]]  # (t_ns, phase, x, y, yaw) every update
 
     def states(self) -> list[str]:
         out = [str(e.data["to"]) for e in self.events if e.kind == "state"]
@@ -179,7 +179,7 @@ def run_mission(
                 assert point is not None, "placed without touching the wall"
                 placed[str(e.data["dot_id"])] = point
         events += new
-        poses.append((robot.t_ns, mission.phase.value, robot.x, robot.y))
+        poses.append((robot.t_ns, mission.phase.value, robot.x, robot.y, robot.yaw))
         robot.apply(refs)
     return Run(robot, mission, events, placed, poses)
 
@@ -222,7 +222,7 @@ def test_one_dot_hal_removes_the_localization_error(quick: LoadedScenario) -> No
     T_believed = np.asarray(report.data["T_map_tool"])
     assert np.linalg.norm(T_believed[:3, 3] - commanded) < 0.002
     # the dwell windows are standing still: the base did not move inside any window
-    xy = {t: (x, y) for t, _, x, y in run.poses}
+    xy = {t: (x, y) for t, _, x, y, _ in run.poses}
     for a, b in windows:
         inside = [xy[t] for t in xy if a <= t < b]
         assert np.ptp(np.asarray(inside), axis=0).max() < 1e-9
@@ -289,14 +289,53 @@ def test_pause_stops_the_robot_and_resume_continues(quick: LoadedScenario) -> No
     states = run.states()
     assert states[:4] == ["startup", "navigate", "paused", "navigate"]
     assert states[-1] == "done" and "place" in states
-    paused = [(x, y) for t, ph, x, y in run.poses if ph == "paused"]
+    paused = [(x, y, yaw) for t, ph, x, y, yaw in run.poses if ph == "paused"]
     assert 1.9 <= len(paused) / 100 <= 2.1  # 2 s at 100 Hz
     # the base stops at once (ideal robot) and stays stopped while paused
     assert np.ptp(np.asarray(paused[1:]), axis=0).max() < 1e-9
-    moved = [(x, y) for t, ph, x, y in run.poses if 1.0e9 < t < 2.0e9]
-    assert np.ptp(np.asarray(moved), axis=0).max() > 0.05  # it was moving before
+    moved = [(x, y, yaw) for t, ph, x, y, yaw in run.poses if 1.0e9 < t < 2.0e9]
+    assert np.ptp(np.asarray(moved), axis=0).max() > 0.05  # it was moving (turning) before
     (res,) = run.mission.results
     assert res.status == "placed"
+
+
+class DitheringRobot(IdealRobot):
+    """An ideal robot whose base gets stuck after ``stuck_after_s``: it no longer moves but
+    reports +-0.01 m/s, +-0.02 rad/s (above the standing-still thresholds), like a base
+    dithering in place beside its path's end."""
+
+    def __init__(self, *args: Any, stuck_after_s: float, **kw: Any) -> None:
+        super().__init__(*args, **kw)
+        self.stuck_ns = round(stuck_after_s * 1e9)
+
+    def apply(self, refs: References) -> None:
+        if self.t_ns < self.stuck_ns:
+            super().apply(refs)
+            return
+        x, y, yaw = self.x, self.y, self.yaw
+        super().apply(dataclasses.replace(refs, base_v_m_s=0.0, base_omega_rad_s=0.0))
+        self.x, self.y, self.yaw = x, y, yaw
+        sign = 1.0 if (self.t_ns // DT_NS) % 2 else -1.0
+        self.v, self.w = 0.01 * sign, 0.02 * sign
+
+
+def test_a_base_that_makes_no_progress_replans_then_fails_the_dot(quick: LoadedScenario) -> None:
+    """Dithering in place is not standing still, but it is no progress: the manager replans
+    from where the base is (end_replans times, nav_stall_s apart) and then reports the dot
+    failed, long before the navigation timeout."""
+    robot = DitheringRobot(quick, QUICK_START, stuck_after_s=3.0)
+    mission = _unit(quick, ["T1.0"], QUICK_START)
+    run = run_mission(mission, robot, max_s=60.0)
+    (res,) = run.mission.results
+    assert res.status == "failed"
+    assert res.reason.startswith("navigation: stopped"), res.reason
+    replans = [e for e in run.events if e.kind == "state" and "replanned" in e.data["reason"]]
+    cfg = mission.cfg
+    assert len(replans) == cfg.end_replans
+    assert all("from the goal" in e.data["reason"] for e in replans)
+    gaps_s = np.diff([3e9] + [e.stamp_ns for e in replans]) / 1e9
+    assert np.all(gaps_s >= cfg.nav_stall_s - 0.02) and np.all(gaps_s < cfg.nav_stall_s + 0.5)
+    assert robot.t_ns < 3e9 + (cfg.end_replans + 2) * cfg.nav_stall_s * 1e9
 
 
 def test_operator_methods_pause_resume_abort(quick: LoadedScenario) -> None:

@@ -167,3 +167,42 @@ def test_base_pose_for_tool_puts_the_ready_tool_on_target(kin: ArmKinematics) ->
     x, y, yaw = base_pose_for_tool(T_map_tool, T_base_tool)
     assert yaw == pytest.approx(-np.pi / 2)
     np.testing.assert_allclose(planar_T(x, y, yaw) @ T_base_tool, T_map_tool, atol=1e-12)
+
+
+def test_base_trajectory_with_acceleration_limits_starts_and_stops_each_motion() -> None:
+    """Each turn and segment is a jerk-limited rest-to-rest motion (ruckig): where it reaches
+    both its rate and acceleration limits it lasts L / v + v / a + a / j (here j = 5 a)."""
+    path = BasePath(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 1.0]]), np.pi, 0.0)
+    v, w, a, alpha = 0.5, 1.0, 0.5, 1.0
+    traj = BaseTrajectory.from_path(path, v, w, a, alpha)
+    turns = (np.pi, np.pi / 2, np.pi / 2)
+    expected = sum(t / w + w / alpha + 0.2 for t in turns) + sum(d / v + v / a + 0.2 for d in (2.0, 1.0))
+    assert traj.duration_s == pytest.approx(expected, abs=1e-6)
+    assert traj.duration_s > BaseTrajectory.from_path(path, v, w).duration_s
+    dt = 0.01
+    s = traj.sample(np.arange(0.0, traj.duration_s + dt / 2, dt))
+    speed = np.hypot(*np.diff(s[:, :2], axis=0).T) / dt
+    rate = np.abs(np.diff(s[:, 2])) / dt
+    assert speed.max() == pytest.approx(v, abs=0.01) and rate.max() == pytest.approx(w, abs=0.01)
+    # accelerations within the limits, over the breakpoints' 50 ms (a linear interpolant)
+    s50 = traj.sample(traj.stamps_s)
+    dt50 = np.diff(traj.stamps_s)
+    keep = dt50 > 0.049  # not the shorter last step of each motion
+    v50 = (np.hypot(*np.diff(s50[:, :2], axis=0).T) / dt50)[keep]
+    w50 = (np.abs(np.diff(s50[:, 2])) / dt50)[keep]
+    assert np.abs(np.diff(v50)).max() / 0.05 <= a * 1.05
+    assert np.abs(np.diff(w50)).max() / 0.05 <= alpha * 1.05
+    # the motions do not overlap: turning while standing, driving straight (both near zero
+    # in the sample intervals that straddle the end of one and the start of the next)
+    assert np.minimum(speed / v, rate / w).max() < 0.02
+    np.testing.assert_allclose(traj.sample(traj.duration_s)[0], [2.0, 1.0, 0.0], atol=1e-9)
+    # at rest between the motions: the first segment ends at (2, 0) before the next turn
+    i_corner = int(np.argmin(np.hypot(s[:, 0] - 2.0, s[:, 1])))
+    assert speed[max(0, i_corner - 1)] < 0.02
+
+
+def test_base_trajectory_limits_must_be_given_together() -> None:
+    path = BasePath(np.array([[0.0, 0.0], [1.0, 0.0]]), 0.0)
+    for accel, alpha in ((0.5, None), (None, 1.0), (0.0, 1.0), (0.5, -1.0)):
+        with pytest.raises(PlanningError, match="acceleration limits"):
+            BaseTrajectory.from_path(path, 0.5, 1.0, accel, alpha)
