@@ -34,7 +34,7 @@ F64 = NDArray[np.float64]
 # Bullet's PGS solver settings (its defaults). Stopping at a residual of 1e-5 instead cuts
 # the physics time by ~40 % but leaves ~1e-4 rad errors in the arm's joint motors.
 SOLVER_ITERATIONS = 50
-SOLVER_RESIDUAL_THRESHOLD = 1e-5
+SOLVER_RESIDUAL_THRESHOLD = 1e-7
 
 # unit-cube corners and its 12 outward-facing triangles
 _CUBE_V = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
