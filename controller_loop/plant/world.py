@@ -32,7 +32,9 @@ log = logging.getLogger(__name__)
 F64 = NDArray[np.float64]
 
 # Bullet's PGS solver settings (its defaults). Stopping at a residual of 1e-5 instead cuts
-# the physics time by ~40 % but leaves ~1e-4 rad errors in the arm's joint motors.
+# the physics time by ~40 % but leaves ~1e-4 rad errors in the arm's joint motors; in the
+# full demo (2026-12-14) it made the calibrated head's worst beam 0.243 deg off instead of
+# 0.087, and the mean absolute error at B 4.4 mm instead of 1.6.
 SOLVER_ITERATIONS = 50
 SOLVER_RESIDUAL_THRESHOLD = 1e-7
 
