@@ -31,6 +31,7 @@ import logging
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -205,9 +206,24 @@ def _scale_quintic(spline: CubicSpline, limits: JointLimits, rate_hz: float) -> 
     )
 
 
-def _scale_ruckig(spline: CubicSpline, limits: JointLimits, rate_hz: float) -> JointTrajectory:
+def rest_to_rest(distance: float, v_max: float, a_max: float, jerk_max: float) -> Any:
+    """ruckig's time-optimal jerk-limited 1-D motion over ``distance`` from rest to rest (a
+    ``ruckig.Trajectory``: ``duration``, ``at_time(t)`` -> position, velocity, acceleration)."""
     import ruckig
 
+    otg = ruckig.Ruckig(1)
+    inp = ruckig.InputParameter(1)
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
+    inp.target_position, inp.target_velocity, inp.target_acceleration = [distance], [0.0], [0.0]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v_max], [a_max], [jerk_max]
+    traj = ruckig.Trajectory(1)
+    result = otg.calculate(inp, traj)
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise PlanningError(f"ruckig time scaling failed: {result}")
+    return traj
+
+
+def _scale_ruckig(spline: CubicSpline, limits: JointLimits, rate_hz: float) -> JointTrajectory:
     s = np.linspace(0.0, 1.0, 2001)
     m1 = np.max(np.abs(spline(s, 1)), axis=0)
     m2 = np.max(np.abs(spline(s, 2)), axis=0)
@@ -219,15 +235,7 @@ def _scale_ruckig(spline: CubicSpline, limits: JointLimits, rate_hz: float) -> J
         sv = min(sv, float(np.min(np.sqrt(0.5 * limits.acceleration_rad_s2 / m2))))
         sa = float(np.min((limits.acceleration_rad_s2 - m2 * sv**2) / m1))
         sj = float(np.min(limits.jerk_rad_s3 / m1))
-    otg = ruckig.Ruckig(1)
-    inp = ruckig.InputParameter(1)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
-    inp.target_position, inp.target_velocity, inp.target_acceleration = [1.0], [0.0], [0.0]
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [sv], [sa], [sj]
-    traj = ruckig.Trajectory(1)
-    result = otg.calculate(inp, traj)
-    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-        raise PlanningError(f"ruckig time scaling failed: {result}")
+    traj = rest_to_rest(1.0, sv, sa, sj)
     t = _sample_times(float(traj.duration), rate_hz)
     pva = np.array([[v[0] for v in traj.at_time(float(ti))] for ti in t])
     ss = np.clip(pva[:, 0], 0.0, 1.0)

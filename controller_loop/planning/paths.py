@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from controller_loop.errors import PlanningError
+from controller_loop.planning.interpolation import rest_to_rest
 from waco_tools.geometry import wrap_angle
 
 F64 = NDArray[np.float64]
@@ -100,30 +101,6 @@ class BasePath:
         return np.concatenate(out)
 
 
-def rest_to_rest(
-    distance: float, v_max: float, a_max: float, jerk_max: float, step_s: float
-) -> tuple[F64, F64]:
-    """(t [s], s) of ruckig's time-optimal jerk-limited motion over ``distance`` from rest
-    to rest, sampled every ``step_s`` and at the end (s in the units of ``distance``)."""
-    import ruckig
-
-    otg = ruckig.Ruckig(1)
-    inp = ruckig.InputParameter(1)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
-    inp.target_position, inp.target_velocity, inp.target_acceleration = [distance], [0.0], [0.0]
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v_max], [a_max], [jerk_max]
-    traj = ruckig.Trajectory(1)
-    result = otg.calculate(inp, traj)
-    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
-        raise PlanningError(f"ruckig could not time a {distance:.3g} motion: {result}")
-    duration = float(traj.duration)
-    t = np.append(np.arange(1, int(duration / step_s) + 1) * step_s, duration)
-    t = t[np.r_[np.diff(t) > 1e-9, True]]  # the end once
-    s = np.array([traj.at_time(float(ti))[0][0] for ti in t])
-    s[-1] = distance
-    return t, s
-
-
 @dataclass(frozen=True)
 class BaseTrajectory:
     """A base path timed at nominal speeds: piecewise-linear (t [s], x, y, yaw) breakpoints,
@@ -171,7 +148,12 @@ class BaseTrajectory:
             """(times from the motion's start, fraction done) of one turn or segment."""
             if a is None:
                 return np.array([length / v]), np.array([1.0])
-            tt, s = rest_to_rest(length, v, a, a * jerk_per_accel_1_s, step_s)
+            traj = rest_to_rest(length, v, a, a * jerk_per_accel_1_s)
+            duration = float(traj.duration)
+            tt = np.append(np.arange(1, int(duration / step_s) + 1) * step_s, duration)
+            tt = tt[np.r_[np.diff(tt) > 1e-9, True]]  # the end once
+            s = np.array([traj.at_time(float(ti))[0][0] for ti in tt])
+            s[-1] = length
             return tt, s / length
 
         for i, (h_in, h_out) in enumerate(path.vertex_turns()):
