@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -118,6 +119,17 @@ def write_paired_run(path: Path, shifts_m: dict[str, np.ndarray]) -> None:
                 w.write(topics.GT_TOTAL_STATION, m.point_stamped_msg(t, "map", p), t)
 
 
+def _summary(run: Path, out: Path, *options: str) -> dict[str, Any]:
+    """`waco evaluate RUN --out OUT OPTIONS --no-figures`: its JSON summary (must succeed)."""
+    js = out.with_suffix(".json")
+    r = CliRunner().invoke(
+        cli, ["evaluate", str(run), "--out", str(out), *options, "--json", str(js), "--no-figures"]
+    )
+    assert r.exit_code == 0, r.output
+    summary: dict[str, Any] = json.loads(js.read_text())
+    return summary
+
+
 def test_paired_heads_are_scored_one_at_a_time(tmp_path: Path) -> None:
     run = tmp_path / "paired.mcap"
     write_paired_run(run, {"good": np.array([0.001, 0.0, 0.0]), "bad": np.array([0.0, 0.0, 0.02])})
@@ -125,13 +137,7 @@ def test_paired_heads_are_scored_one_at_a_time(tmp_path: Path) -> None:
     assert r.exit_code != 0
     assert "several head calibrations ['bad', 'good']" in str(r.exception) + r.output
     for head, mm in (("good", 1.0), ("bad", 20.0)):
-        js = tmp_path / f"{head}.json"
-        r = CliRunner().invoke(
-            cli, ["evaluate", str(run), "--out", str(tmp_path / head), "--head", head,
-                  "--json", str(js), "--no-figures"],
-        )  # fmt: skip
-        assert r.exit_code == 0, r.output
-        a = json.loads(js.read_text())["locations"]["A"]
+        a = _summary(run, tmp_path / head, "--head", head)["locations"]["A"]
         assert a["n"] == 4 and a["mean_abs_mm"] == pytest.approx(mm, abs=1e-6)
     r = CliRunner().invoke(
         cli, ["evaluate", str(run), "--out", str(tmp_path / "x"), "--head", "nope"]
@@ -145,13 +151,7 @@ def test_truth_simulator_scores_the_exact_dots(tmp_path: Path) -> None:
     # measured 5 mm off in the wall plane, exactly 1 mm off laterally plus 7 mm in depth
     write_run(run, np.array([0.004, 0.0, -0.003]), np.array([0.001, -0.007, 0.0]))
     for truth, mm in (("total-station", 5.0), ("simulator", 1.0)):
-        js = tmp_path / f"{truth}.json"
-        r = CliRunner().invoke(
-            cli, ["evaluate", str(run), "--out", str(tmp_path / truth), "--truth", truth,
-                  "--json", str(js), "--no-figures"],
-        )  # fmt: skip
-        assert r.exit_code == 0, r.output
-        summary = json.loads(js.read_text())
+        summary = _summary(run, tmp_path / truth, "--truth", truth)
         assert summary["truth"] == truth.replace("-", "_")
         assert summary["locations"]["A"]["mean_abs_mm"] == pytest.approx(mm, abs=1e-6)
         assert summary["locations"]["A"]["n"] == 8
