@@ -176,7 +176,8 @@ def test_base_trajectory_with_acceleration_limits_starts_and_stops_each_motion()
     v, w, a, alpha = 0.5, 1.0, 0.5, 1.0
     traj = BaseTrajectory.from_path(path, v, w, a, alpha)
     turns = (np.pi, np.pi / 2, np.pi / 2)
-    expected = sum(t / w + w / alpha + 0.2 for t in turns) + sum(d / v + v / a + 0.2 for d in (2.0, 1.0))
+    expected = sum(t / w + w / alpha + 0.2 for t in turns)
+    expected += sum(d / v + v / a + 0.2 for d in (2.0, 1.0))
     assert traj.duration_s == pytest.approx(expected, abs=1e-6)
     assert traj.duration_s > BaseTrajectory.from_path(path, v, w).duration_s
     dt = 0.01
