@@ -187,8 +187,8 @@ class ManagerConfig:
     # ---- whole-body approach (MPC)
     # Q_j (base-path tracking, alpha = 0): with unit weights on pose error and input the 1 s
     # horizon tracks like a first-order lag of ~1.3 s (0.8 m behind at 0.6 m/s, then creeping
-    # 0.02 m/s toward the path's end for seconds); 16 on x, y and yaw makes it ~0.25 s.
-    # Measured on six experiments of the paper site: navigation 68 -> 56 s in all
+    # 0.02 m/s toward the path's end for seconds); 16 on x, y and yaw makes it ~0.25 s. With
+    # the rest-to-rest timing above, six paper-site experiments navigated 56 s instead of 68
     mpc: MpcConfig = field(
         default_factory=lambda: MpcConfig(
             nominal_ee_speed_m_s=0.35,
@@ -794,6 +794,7 @@ class Manager:
             path, c.nav_speed_m_s, c.nav_yaw_rate_rad_s, c.nav_accel_m_s2, c.nav_alpha_rad_s2
         )
         self._clock = PathClock(self._traj)
+        self._nav_best = None  # progress is measured along each new path
         self._nav_deadline_ns = self._t_ns + round(
             (2.0 * self._traj.duration_s + c.nav_timeout_extra_s) * _NS
         )
@@ -881,7 +882,6 @@ class Manager:
             if self._end_replans >= c.end_replans:
                 raise _GoalFailedError(f"navigation: stopped {dist:.2f} m from the goal")
             self._end_replans += 1
-            self._nav_best = None
             why = f"stopped {dist:.2f} m / {np.rad2deg(dyaw):.0f} deg from the goal"
             self._replan(pose, goal_xy, goal_yaw, why)
         dt = 0.0 if self._last_update_ns is None else (self._t_ns - self._last_update_ns) / _NS
