@@ -338,6 +338,25 @@ def test_a_base_that_makes_no_progress_replans_then_fails_the_dot(quick: LoadedS
     assert robot.t_ns < 3e9 + (cfg.end_replans + 2) * cfg.nav_stall_s * 1e9
 
 
+def test_progress_is_measured_along_each_new_path(quick: LoadedScenario) -> None:
+    """A replan (an obstacle on the path) restarts the path's clock: progress along the new
+    path counts from its start, not from how far the old one had come."""
+    robot = IdealRobot(quick, QUICK_START)
+    mission = _unit(quick, ["T1.0"], QUICK_START)
+    while mission.phase is not Phase.NAVIGATE or robot.t_ns < 2e9:  # well into the path
+        robot.apply(mission.update(robot.state()))
+    assert mission._clock is not None and mission._clock.t_robot_s > 1.0
+    pose = np.array([robot.x, robot.y, robot.yaw])
+    goal_xy, goal_yaw = mission._nav_goal()
+    mission._replan(pose, goal_xy, goal_yaw, "a test obstacle")
+    dist = float(np.hypot(*(pose[:2] - goal_xy)))
+    t0 = mission._t_ns
+    for k in range(150):  # 1.5 s creeping along the new path's first 0.3 s, no closer
+        mission._t_ns = t0 + k * DT_NS
+        mission._clock.t_robot_s = 0.002 * k
+        assert not mission._nav_stalled(dist, 0.1), k
+
+
 def test_operator_methods_pause_resume_abort(quick: LoadedScenario) -> None:
     """pause() / resume() / abort() called while running: abort ends the mission and reports
     the current dot failed."""
