@@ -111,8 +111,8 @@ def read_runs_by_truth(
 class _LogContents:
     tasks: dict[str, Any] = field(default_factory=dict)
     status: dict[int, Any] = field(default_factory=dict)
-    station: dict[int, F64] = field(default_factory=dict)
-    exact: dict[int, F64] | None = None  # /ground_truth/placement, when the log has it
+    # placed dots by topic (of the truths' topics the log has): stamp [ns] -> point [map]
+    points: dict[str, dict[int, F64]] = field(default_factory=dict)
     gt_stamps: list[int] = field(default_factory=list)
     gt_poses: list[F64] = field(default_factory=list)
     metadata: dict[str, str] = field(default_factory=dict)
@@ -124,25 +124,20 @@ def _read_log(path: Path, ground_truth: bool) -> _LogContents:
         available = set(reader.topics())
         if topics.TASKS not in available:
             raise EvaluationError(f"{path}: no {topics.TASKS} topic: not a waco run log")
-        candidates = (
-            topics.TASKS, topics.TASK_STATUS, topics.GT_TOTAL_STATION, topics.GT_PLACEMENT
-        ) + ((topics.GT_BASE_POSE,) if ground_truth else ())  # fmt: skip
+        out.points = {t: {} for t in _TRUTH_TOPIC.values() if t in available}
+        candidates = (topics.TASKS, topics.TASK_STATUS, *out.points) + (
+            (topics.GT_BASE_POSE,) if ground_truth else ()
+        )
         wanted = [t for t in candidates if t in available]
-        if topics.GT_PLACEMENT in available:
-            out.exact = {}
         for topic, _stamp_ns, msg in reader.messages(wanted):
             if topic == topics.TASKS:
                 for t in m.task_array_to_list(msg):
                     out.tasks[t.task_id] = t
             elif topic == topics.TASK_STATUS:
                 out.status[m.header_stamp_ns(msg)] = msg
-            elif topic == topics.GT_TOTAL_STATION:
+            elif topic in out.points:
                 p = m.point_stamped_to_array(msg)
-                out.station[p.stamp_ns] = p.p_m
-            elif topic == topics.GT_PLACEMENT:
-                p = m.point_stamped_to_array(msg)
-                assert out.exact is not None
-                out.exact[p.stamp_ns] = p.p_m
+                out.points[topic][p.stamp_ns] = p.p_m
             else:
                 pose = m.pose_stamped_to_T(msg)
                 out.gt_stamps.append(pose.stamp_ns)
@@ -153,15 +148,12 @@ def _read_log(path: Path, ground_truth: bool) -> _LogContents:
 
 def _run_of(path: Path, log: _LogContents, head: str | None, truth: Truth) -> RunData:
     tasks, status = log.tasks, log.status
-    if truth == "simulator":
-        if log.exact is None:
-            raise EvaluationError(
-                f"{path}: no {topics.GT_PLACEMENT} topic (a real run, or an older simulated "
-                "log): score against the total station instead"
-            )
-        station = log.exact
-    else:
-        station = log.station
+    if truth == "simulator" and topics.GT_PLACEMENT not in log.points:
+        raise EvaluationError(
+            f"{path}: no {topics.GT_PLACEMENT} topic (a real run, or an older simulated "
+            "log): score against the total station instead"
+        )
+    station = log.points.get(_TRUTH_TOPIC[truth], {})
     placements: list[Placement] = []
     failed: list[tuple[str, str]] = []
     repeats: dict[str, int] = defaultdict(int)
