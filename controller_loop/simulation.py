@@ -230,10 +230,9 @@ class _RunRecorder:
                 stamp = ev.stamp_ns
                 placed: list[float] | None = None
                 if status == "placed":
-                    tip_m = self.plant.ground_truth_tool_tip()
-                    meas = self.plant.measure_tool_tip(tip_m)
+                    meas = self.plant.measure_tool_tip()
                     self.rec.ground_truth_total_station(stamp, meas.point_m)
-                    self.rec.ground_truth_placement(stamp, tip_m)
+                    self.rec.ground_truth_placement(stamp, self.plant.ground_truth_tool_tip())
                     placed = [float(v) for v in meas.point_m]
                 T = np.asarray(data.get("T_map_tool", np.eye(4)), dtype=float)
                 dot_id = str(data["dot_id"])

@@ -561,17 +561,15 @@ class Plant:
         compression = max(0.0, -x)
         return ToolReading(self.time_ns, compression >= self._tool.contact_threshold_m, compression)
 
-    def ground_truth_tool_tip(self) -> F64:
-        """The marker tip [map], exactly (simulator truth)."""
-        return np.array(self._T_map_link(TOOL_TIP_FRAME)[:3, 3], dtype=float)
-
-    def measure_tool_tip(self, tip_m: F64 | None = None) -> TotalStationMeasurement:
-        """Total-station measurement of the marker tip [map] (ground truth with its noise);
-        ``tip_m``: the exact tip when the caller has it (:meth:`ground_truth_tool_tip`)."""
-        p = self.ground_truth_tool_tip() if tip_m is None else tip_m
-        return self.total_station_model.measure(self.time_ns, p)
+    def measure_tool_tip(self) -> TotalStationMeasurement:
+        """Total-station measurement of the marker tip [map] (ground truth with its noise)."""
+        return self.total_station_model.measure(self.time_ns, self.ground_truth_tool_tip())
 
     # ================================================================== ground truth
+    def ground_truth_tool_tip(self) -> F64:
+        """The marker tip [map], exactly (what the total station measures, without noise)."""
+        return np.array(self._T_map_link(TOOL_TIP_FRAME)[:3, 3], dtype=float)
+
     def ground_truth_base_pose(self) -> tuple[int, F64]:
         """(stamp_ns, T_map_base): the simulator's true base pose."""
         p, q = self._c.getBasePositionAndOrientation(self.body)
