@@ -55,14 +55,14 @@ def run(mode: str = "default", hal_routine: str = "paper") -> dict[str, Any]:
             "failed": len(res["loop"]["failed"]),
         }
     for head in ("uncalibrated", "calibrated"):
-        out[head] = {
-            loc: {k: v[k] for k in ("mean_abs_mm", "mean_rel_mm", "max_abs_mm", "n")}
-            for loc, v in sorted(res[head]["locations"].items())
-        }
+        out[head] = _table_i(res[head]["locations"])
         out[head]["failed_dots"] = len(res[head]["failed_dots"])
         # the same dots against the simulator's exact marker tip (no total-station noise)
-        out[f"{head}_true"] = {
-            loc: {k: v[k] for k in ("mean_abs_mm", "mean_rel_mm", "max_abs_mm", "n")}
-            for loc, v in sorted(res[head].get("locations_true", {}).items())
-        }
+        out[f"{head}_true"] = _table_i(res[head].get("locations_true", {}))
     return out
+
+
+def _table_i(locations: dict[str, Any]) -> dict[str, Any]:
+    """Table I's figures per location, sorted by location."""
+    keys = ("mean_abs_mm", "mean_rel_mm", "max_abs_mm", "n")
+    return {loc: {k: v[k] for k in keys} for loc, v in sorted(locations.items())}
