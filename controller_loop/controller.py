@@ -6,8 +6,9 @@ One tick (:meth:`Controller.tick`), run by the executive at ``rate_hz``:
    by reason and ignored;
 2. **state update** — drive feedback (wheel encoder ticks unwrapped to angles, arm joints),
    IMU (yaw rate and apparent gravity in ``base_link``), laser ranges, tool; heartbeats, EMCYs
-   and the e-stop; wheel odometry at ``odom_rate_hz``; the :class:`RobotState` snapshot the
-   mission reads;
+   and the e-stop; wheel odometry once all four wheel drives answered a newer SYNC than the
+   last update (the wheel TPDOs come every 5th SYNC: 100 Hz); the :class:`RobotState`
+   snapshot the mission reads;
 3. **references** — the latest output of the mission, which runs as a lower-rate task of the
    same executive (:class:`MissionLink`);
 4. **controllers** — base (diff drive + slip integral) and arm (inverse dynamics / position);
@@ -19,7 +20,8 @@ One tick (:meth:`Controller.tick`), run by the executive at ``rate_hz``:
    them every cycle. A drive keeps its last setpoint between frames (RPDO semantics).
 
 Safe state (latched until :meth:`Controller.clear_safe_state`): a stale sensor (no IMU frame
-for ``stale_imu_ns``, no feedback of a drive for ``stale_encoder_ns``), a drive's EMCY, a lost
+for ``stale_imu_ns``, no feedback of an arm drive for ``stale_arm_feedback_ns`` or of a wheel
+drive for ``stale_wheel_feedback_ns``), a drive's EMCY, a lost
 heartbeat, a node that rebooted or left operational, an engaged e-stop frame. The reason is
 recorded (first one in :attr:`Controller.safe_state`, all in :attr:`Controller.safe_events`)
 and logged (each kind at most once per ``log_every_ns``).
@@ -101,12 +103,12 @@ class ControllerConfig:
     imu_enabled: bool = True
     imu_rate_hz: float = 200.0
     stale_imu_ns: int = 50_000_000  # 10 IMU periods
-    stale_encoder_ns: int = 20_000_000  # 10 control cycles
+    stale_arm_feedback_ns: int = 20_000_000  # 10 arm feedback periods (every SYNC)
+    stale_wheel_feedback_ns: int = 50_000_000  # 5 wheel feedback periods (every 5th SYNC)
     heartbeat_timeout_ns: int = HEARTBEAT_TIMEOUT_NS
     heartbeat_period_ns: int = HEARTBEAT_PERIOD_NS
     boot_timeout_ns: int = 1_000_000_000
     laser_mode: int = LASER_CONTINUOUS
-    odom_rate_hz: float = 100.0
     # wheel/arm setpoint frames: sent when they change and refreshed at the DBC's event timer
     # (GenMsgSendType OnChange, GenMsgCycleTime); False sends them every cycle
     setpoints_on_change: bool = True
@@ -211,7 +213,6 @@ class Controller:
         self.base = BaseController(description, cfg.base)
         self.arm = ArmController(description, cfg.arm, kinematics)
         self.odometry = WheelOdometry(description.wheel_radius_m, description.track_width_m)
-        self._odom_every = max(1, round(cfg.rate_hz / cfg.odom_rate_hz))
         self._rad_per_tick = 2.0 * math.pi / cfg.wheel_ticks_per_rev
         self._R_base_imu = np.asarray(description.T_base_imu[:3, :3], dtype=float)
         self._R_base_imu_rows: list[list[float]] = self._R_base_imu.tolist()
@@ -223,8 +224,10 @@ class Controller:
         self.arm_position_rad = np.zeros(6)
         self.arm_velocity_rad_s = np.zeros(6)
         self.arm_torque_nm = np.zeros(6)
-        self.feedback_stamp_ns = -1
+        self.feedback_stamp_ns = -1  # sample time of the oldest of the four wheel angles
+        self._wheel_stamp_ns = [-1] * 4
         self.yaw_rate_rad_s = math.nan  # base_link z, from the gyro
+        self.imu_stamp_ns = -1
         self.gravity_base_m_s2 = np.array(STANDARD_GRAVITY_BASE)
         self._gravity_base: list[float] = self.gravity_base_m_s2.tolist()
         self.laser_range_m = np.full(3, np.nan)
@@ -337,7 +340,7 @@ class Controller:
         self._read(now_ns)
         # 2. state update
         self._network(now_ns)
-        if cycle % self._odom_every == 0 and self._ticks_prev[0] is not None:
+        if self.feedback_stamp_ns > self.odom_stamp_ns:  # every wheel answered a newer SYNC
             # a copy: the odometry keeps the previous angles, this array is updated in place
             self.T_odom_base = self.odometry.update(
                 self.feedback_stamp_ns, self.wheel_position_rad.copy()
@@ -407,7 +410,9 @@ class Controller:
             self.wheel_position_rad[i] = self._ticks_acc[i] * self._rad_per_tick
             self.wheel_velocity_rad_s[i] = s["velocity_rad_s"]
             self._last_wheel_ns[i] = now_ns
-            self.feedback_stamp_ns = d.stamp_ns
+            stamps = self._wheel_stamp_ns
+            stamps[i] = d.stamp_ns
+            self.feedback_stamp_ns = min(stamps)
         elif kind == FrameKind.IMU:
             w = (s["angular_rate_x_rad_s"], s["angular_rate_y_rad_s"], s["angular_rate_z_rad_s"])
             f = (s["specific_force_x_m_s2"], s["specific_force_y_m_s2"],
@@ -424,6 +429,7 @@ class Controller:
                 g[i] += a * (-(row[0] * f[0] + row[1] * f[1] + row[2] * f[2]) - g[i])
             self.gravity_base_m_s2[:] = g
             self._last_imu_ns = now_ns
+            self.imu_stamp_ns = d.stamp_ns
             self.new_imu.append(ImuFrame(d.stamp_ns, w, f))
         elif kind == FrameKind.LASER:
             r = (
@@ -504,18 +510,16 @@ class Controller:
         if started is None:
             return
         cfg = self.config
-        limit = cfg.stale_encoder_ns
-        wheels, arms = self._last_wheel_ns, self._last_arm_ns
-        oldest = min(*wheels, *arms)  # -1: not heard yet
-        if oldest < 0 or now_ns - oldest > limit:  # some drive may be stale: which
-            for i, t in enumerate(wheels):
+        for last_ns, limit, nodes in (
+            (self._last_wheel_ns, cfg.stale_wheel_feedback_ns, WHEEL_NODES),
+            (self._last_arm_ns, cfg.stale_arm_feedback_ns, ARM_NODES),
+        ):
+            oldest = min(last_ns)  # -1: not heard yet
+            if oldest >= 0 and now_ns - oldest <= limit:
+                continue
+            for t, node in zip(last_ns, nodes, strict=True):  # some drive may be stale: which
                 if now_ns - (t if t >= 0 else started) > limit:
-                    name = WHEEL_NODES[i].dbc_name
-                    self._safe(now_ns, "stale_sensor", f"no feedback from {name}")
-            for k, t in enumerate(arms):
-                if now_ns - (t if t >= 0 else started) > limit:
-                    name = ARM_NODES[k].dbc_name
-                    self._safe(now_ns, "stale_sensor", f"no feedback from {name}")
+                    self._safe(now_ns, "stale_sensor", f"no feedback from {node.dbc_name}")
         if cfg.imu_enabled:
             t = self._last_imu_ns
             if now_ns - (t if t >= 0 else started) > cfg.stale_imu_ns:
@@ -558,7 +562,7 @@ class Controller:
                 if self.references_stamp_ns is not None
                 else 1 << 62
             )
-            wheels = self._wheel_command(refs, age, safe)
+            wheels = self._wheel_command(refs, age, safe, now_ns)
             if self._setpoint_due(_WHEEL_SLOT, wheels, now_ns):
                 wheel_signals = dict(zip(_WHEEL_SIGNAL_NAMES, wheels, strict=True))
                 send(encode("wheel_setpoints", None, wheel_signals, stamp_ns=now_ns))
@@ -605,17 +609,20 @@ class Controller:
         return True
 
     def _wheel_command(
-        self, refs: References, age_ns: int, safe: bool
+        self, refs: References, age_ns: int, safe: bool, now_ns: int
     ) -> tuple[float, float, float, float]:
         w = self.wheel_velocity_rad_s
         r = self.description.wheel_radius_m
         v_meas = 0.25 * r * float(w[0] + w[1] + w[2] + w[3])
         omega = self.yaw_rate_rad_s
+        wheel_age = (now_ns - self.feedback_stamp_ns) // self.period_ns
+        omega_age = (now_ns - self.imu_stamp_ns) // self.period_ns
         if not (self.config.imu_enabled and math.isfinite(omega)):
             omega = r * 0.5 * float(w[1] + w[3] - w[0] - w[2]) / self.description.track_width_m
+            omega_age = wheel_age
         cmd = self.base.update(
             self.dt_s, refs.base_v_m_s, refs.base_omega_rad_s, age_ns, v_meas, omega,
-            stopping=safe,
+            stopping=safe, v_meas_age_cycles=wheel_age, omega_meas_age_cycles=omega_age,
         )  # fmt: skip
         self.last_wheel_command = cmd.wheel_rad_s
         return cmd.wheel_rad_s

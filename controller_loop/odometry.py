@@ -29,8 +29,8 @@ class WheelOdometry:
     def update(self, stamp_ns: int, wheel_angles_rad: ArrayLike) -> F64:
         """Advance with new encoder angles; returns ``T_odom_base``.
 
-        Runs in the control tick at ``odom_rate_hz``: four angles as plain floats (numpy
-        scalars cost about 1 µs per operation at this size)."""
+        Runs in the control tick with every new set of wheel samples (100 Hz): four angles as
+        plain floats (numpy scalars cost about 1 µs per operation at this size)."""
         q = np.asarray(wheel_angles_rad, dtype=float).reshape(4)
         prev = self._prev
         if prev is not None and stamp_ns > self._prev_ns:

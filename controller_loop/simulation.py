@@ -171,7 +171,9 @@ class _RunRecorder:
         self.rec = rec
         self.plant = plant
         self.rig: HilRig | None = None
-        self.state_every = max(1, round(rate_hz / STATE_RATE_HZ))
+        # a new /joint_states (and odometry, ground truth) with each new set of wheel samples,
+        # at most STATE_RATE_HZ (the wheel drives answer every 5th SYNC: exactly that rate)
+        self.state_period_ns = round(1e9 / STATE_RATE_HZ) - round(0.5e9 / rate_hz)
         self.progress = progress
         self.progress_every = max(1, round(rate_hz))
         # obstacles the mission drops on its planned path (scenario dynamic obstacles)
@@ -179,7 +181,7 @@ class _RunRecorder:
             o for o in loaded.spec.building.as_built.dynamic_obstacles if o.on_path_ahead_m
         ]
         self._dropped: dict[str, int | None] = {}  # id -> disappear_ns
-        self._first_state_cycle: int | None = None
+        self._last_state_ns = -(1 << 62)
         self._tasks = {t.dot_id: t for t in tasks or []}
         self.placements: list[dict[str, Any]] = []  # the summary's 'tasks'
 
@@ -197,11 +199,9 @@ class _RunRecorder:
             rec.lidar(scan.stamp_ns, scan.xyz_m, scan.intensity, scan.ring, scan.t_s)
         if final:
             return
-        if self._first_state_cycle is None and c.ready:
-            self._first_state_cycle = cycle  # nothing to report before the first feedback
-        first = self._first_state_cycle
-        if first is not None and (cycle - first) % self.state_every == 0:
-            stamp = c.feedback_stamp_ns  # when the drives sampled what the robot reports
+        stamp = c.feedback_stamp_ns  # when the drives sampled what the robot reports
+        if c.ready and stamp >= 0 and stamp - self._last_state_ns >= self.state_period_ns:
+            self._last_state_ns = stamp
             rec.joint_states(
                 stamp,
                 c.wheel_position_rad,

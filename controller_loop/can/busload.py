@@ -182,7 +182,8 @@ class Schedule:
 
 @dataclass(frozen=True)
 class LoadReport:
-    """Bus load of a schedule at one loop rate (percent of the cycle period)."""
+    """Bus load of a schedule at one loop rate (percent of the cycle period); ``cycle_frames``
+    and ``cyclic_busy_us``: the SYNC-driven frames of the fullest cycle and their bus time."""
 
     loop_rate_hz: int
     cycle_frames: int
@@ -228,13 +229,19 @@ def evaluate(schedule: Schedule, loop_rate_hz: int) -> LoadReport:
     """Mean and worst-cycle load of ``schedule`` at ``loop_rate_hz`` (integer Hz, 1 s horizon)."""
     busy, sporadic_s, frames = cycle_busy_s(schedule, loop_rate_hz)
     period_s = 1.0 / loop_rate_hz
-    cyclic = [s for s in schedule.streams if s.rate_hz is None and not s.sporadic]
-    cyclic_s = sum(frame_time_s(s.frame, schedule.timing) for s in cyclic if s.every_n_cycles == 1)
+    # the SYNC-driven frames of the fullest cycle (every stream that is due in it)
+    counts = np.zeros(loop_rate_hz, dtype=np.int64)
+    cyclic_busy = np.zeros(loop_rate_hz)
+    for s in schedule.streams:
+        if s.rate_hz is None and not s.sporadic:
+            due = slice(s.offset_cycles % s.every_n_cycles, None, s.every_n_cycles)
+            counts[due] += 1
+            cyclic_busy[due] += frame_time_s(s.frame, schedule.timing)
     peak_s = float(busy.max()) + sporadic_s
     return LoadReport(
         loop_rate_hz=loop_rate_hz,
-        cycle_frames=sum(1 for s in cyclic if s.every_n_cycles == 1),
-        cyclic_busy_us=cyclic_s * 1e6,
+        cycle_frames=int(counts.max()),
+        cyclic_busy_us=float(cyclic_busy.max()) * 1e6,
         mean_pct=100.0 * float(busy.sum()),
         peak_pct=100.0 * peak_s / period_s,
         peak_busy_us=peak_s * 1e6,
@@ -267,11 +274,13 @@ def plan_schedule(
     periodic: Sequence[tuple[FrameShape, int]],
     heartbeat: FrameShape,
     sporadic: Sequence[FrameShape],
+    cyclic_every: Sequence[int] = (),
 ) -> Schedule:
-    """A schedule: ``cyclic`` frames every cycle, ``periodic`` (frame, rate) on the senders'
-    clocks at phase 0, one ``heartbeat`` per node at 10 Hz staggered by node, ``sporadic``
-    frames budgeted once per cycle."""
-    streams = [Stream(f) for f in cyclic]
+    """A schedule: ``cyclic`` frames every cycle (or every ``cyclic_every[i]``-th, all from
+    cycle 0), ``periodic`` (frame, rate) on the senders' clocks at phase 0, one ``heartbeat``
+    per node at 10 Hz staggered by node, ``sporadic`` frames budgeted once per cycle."""
+    every = cyclic_every or [1] * len(cyclic)
+    streams = [Stream(f, every_n_cycles=n) for f, n in zip(cyclic, every, strict=True)]
     streams += [Stream(f, rate_hz=r) for f, r in periodic]
     streams += [
         Stream(
@@ -289,6 +298,7 @@ SYNC_KINDS = frozenset(
     {"sync", "wheel_setpoints", "arm_setpoints", "wheel_feedback", "arm_feedback"}
 )
 """Frame kinds sent once per control cycle (the SYNC, its setpoints and the drives' answers)."""
+FEEDBACK_KINDS = frozenset({"wheel_feedback", "arm_feedback"})  # synchronous TPDOs
 SPORADIC_KINDS = ("emcy", "nmt", "estop")
 PERIODIC_RATES_HZ = {
     "imu": IMU_RATE_HZ,
@@ -301,7 +311,9 @@ PERIODIC_RATES_HZ = {
 def schedule_from_codec(codec: Codec, timing: BusTiming = FD_1M_5M, name: str = "") -> Schedule:
     """The waco bus plan with the frames of the DBC (lengths and FD flags from the file).
 
-    SYNC, both setpoint frames and every drive feedback run every cycle; IMU 200 Hz, laser 20 Hz
+    SYNC and both setpoint frames run every cycle (the setpoints' worst case: changing every
+    cycle), each drive's feedback at its SYNC multiple (:meth:`Codec.sync_multiple`: arm every
+    cycle, wheels every 5th, all in the same cycle); IMU 200 Hz, laser 20 Hz
     (plus its request) and tool 100 Hz on their own clocks, all at phase 0 so that they coincide
     in the worst cycle; heartbeats at 10 Hz staggered by node; one EMCY, one NMT and one e-stop
     frame budgeted in every cycle for the peak.
@@ -310,10 +322,12 @@ def schedule_from_codec(codec: Codec, timing: BusTiming = FD_1M_5M, name: str = 
     periodic: list[tuple[FrameShape, int]] = []
     sporadic: dict[str, FrameShape] = {}
     heartbeat: FrameShape | None = None
+    every: list[int] = []
     for info in codec.frames():
         shape = FrameShape(info.name, info.length, fd=info.is_fd, brs=info.bitrate_switch)
         if info.kind in SYNC_KINDS:
             cyclic.append(shape)
+            every.append(codec.sync_multiple(info.name) if info.kind in FEEDBACK_KINDS else 1)
         elif info.kind in PERIODIC_RATES_HZ:
             periodic.append((shape, PERIODIC_RATES_HZ[info.kind]))
         elif info.kind == "heartbeat":
@@ -331,6 +345,7 @@ def schedule_from_codec(codec: Codec, timing: BusTiming = FD_1M_5M, name: str = 
         periodic=periodic,
         heartbeat=heartbeat,
         sporadic=list(sporadic.values()),
+        cyclic_every=every,
     )
 
 
@@ -405,8 +420,16 @@ def design_options(codec: Codec) -> list[Schedule]:
             heartbeat=fd_heartbeat,
             sporadic=sporadic_fd,
         ),
-        schedule_from_codec(codec, FD_1M_5M, "CAN FD 1/5 Mbit/s, group setpoints (waco.dbc)"),
-        schedule_from_codec(codec, FD_1M_8M, "CAN FD 1/8 Mbit/s, group setpoints (waco.dbc)"),
+        schedule_from_codec(
+            codec,
+            FD_1M_5M,
+            "CAN FD 1/5 Mbit/s, group setpoints, wheel feedback every 5th cycle (waco.dbc)",
+        ),
+        schedule_from_codec(
+            codec,
+            FD_1M_8M,
+            "CAN FD 1/8 Mbit/s, group setpoints, wheel feedback every 5th cycle (waco.dbc)",
+        ),
     ]
 
 

@@ -29,7 +29,7 @@ import can
 import cantools
 from cantools.database.errors import DecodeError
 
-from controller_loop.can.nodes import Node
+from controller_loop.can.nodes import SYNC_COUNTER_OVERFLOW, Node
 from controller_loop.errors import CanProtocolError
 
 log = logging.getLogger(__name__)
@@ -253,6 +253,23 @@ class Codec:
     def info_by_id(self, frame_id: int) -> FrameInfo | None:
         entry = self._by_id.get(frame_id)
         return None if entry is None else entry.info
+
+    def sync_multiple(self, frame: str, node: Node | None = None) -> int:
+        """Every how many SYNCs the synchronous TPDO ``frame`` goes out (CANopen transmission
+        type 1..240): its DBC cycle time over the SYNC frame's. Raises
+        :class:`CanProtocolError` unless that is a whole number dividing the SYNC counter's
+        overflow (so the spacing stays regular across the counter's wrap)."""
+        info = self.info(frame, node)
+        sync_ms = self.info("sync").cycle_time_ms
+        frame_ms = info.cycle_time_ms
+        n = frame_ms // sync_ms if sync_ms and frame_ms and frame_ms % sync_ms == 0 else 0
+        if n < 1 or SYNC_COUNTER_OVERFLOW % n:
+            raise CanProtocolError(
+                f"{self.path.name}: {info.name} cycle time {frame_ms} ms is not a multiple of "
+                f"the SYNC's {sync_ms} ms that divides the counter overflow "
+                f"{SYNC_COUNTER_OVERFLOW}"
+            )
+        return n
 
     def _entry(self, frame: str, node: Node | None) -> _Entry:
         entry = self._by_key.get((frame, node))

@@ -41,6 +41,10 @@ URDF_PATH = Path(__file__).resolve().parents[2] / "waco_tools" / "robot" / "waco
 NOMINAL_BITRATE = 1_000_000
 DATA_BITRATE = 5_000_000
 LOOP_CYCLE_MS = 2
+# the wheel drives answer every WHEEL_FEEDBACK_SYNC_MULTIPLE-th SYNC (CANopen TPDO
+# transmission type 5: 100 Hz, the rate of the wheel odometry and /joint_states; the arm
+# drives, whose torque loop closes in the controller, answer every SYNC)
+WHEEL_FEEDBACK_SYNC_MULTIPLE = 5
 # setpoint frames go out when a setpoint changes and at least this often (the CANopen event
 # timer of an event-driven PDO); the drives' setpoint watchdog is 50 ms
 SETPOINT_REFRESH_MS = 10
@@ -168,8 +172,10 @@ def _wheel_feedback(node: Node) -> MessageSpec:
         sender=node,
         receivers=(Node.CONTROLLER,),
         kind="wheel_feedback",
-        comment=f"TPDO1 of {node.dbc_name} ({URDF_JOINT[node]}), sent on every SYNC",
-        cycle_ms=LOOP_CYCLE_MS,
+        comment=f"TPDO1 of {node.dbc_name} ({URDF_JOINT[node]}), sent on every "
+        f"{WHEEL_FEEDBACK_SYNC_MULTIPLE}th SYNC (counter a multiple of "
+        f"{WHEEL_FEEDBACK_SYNC_MULTIPLE})",
+        cycle_ms=WHEEL_FEEDBACK_SYNC_MULTIPLE * LOOP_CYCLE_MS,
         signals=(
             SignalSpec(
                 "position_ticks",

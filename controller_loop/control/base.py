@@ -18,6 +18,14 @@ Which measurements the error uses, and why:
   drives saturating while turning), not slip. Without an IMU the yaw rate also falls back to
   the wheels (then the compensation only corrects drive tracking).
 
+Delayed measurements: a measurement sampled ``age`` cycles ago is compared with the desired
+twist that was in effect then (the one computed the cycle before the sample: the drives
+sample on the SYNC, before that cycle's setpoints), not with the current one. The wheel
+drives answer every 5th SYNC, so their speed is up to 12 ms old; against the current desired
+speed, that delay times the acceleration reads as a tracking error during every ramp, and the
+integral winds up (measured on the HIL slippery floor: RMS speed error 0.034 m/s against
+0.026 without compensation).
+
 Limits: references are clamped to ``v_max``/``omega_max``, then rate limited by
 ``accel_max``/``alpha_max``; the wheel speeds are scaled down together (keeping the
 curvature) to the URDF wheel velocity limit, and the integrators stop growing while the
@@ -29,6 +37,7 @@ zero wheel speeds (no creeping on gyro bias). All outputs are finite.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -38,6 +47,7 @@ from numpy.typing import NDArray
 from waco_tools.robot.description import RobotDescription
 
 F64 = NDArray[np.float64]
+MEASUREMENT_AGE_MAX_CYCLES = 64  # older measurements are compared with the oldest kept
 
 
 @dataclass(frozen=True)
@@ -91,6 +101,11 @@ def _step_toward(x: float, target: float, max_step: float) -> float:
     return target
 
 
+def _back(age_cycles: int) -> int:
+    """Index into the desired-twist history of the cycle before a sample ``age_cycles`` old."""
+    return -1 - min(max(age_cycles, 0), MEASUREMENT_AGE_MAX_CYCLES - 1)
+
+
 def _clip(x: float, limit: float) -> float:
     return -limit if x < -limit else (limit if x > limit else x)
 
@@ -111,6 +126,10 @@ class BaseController:
         self.omega_cmd_rad_s = 0.0
         self.v_integral_m_s = 0.0
         self.omega_integral_rad_s = 0.0
+        # desired (v, omega) of the last cycles, newest last (at rest before the first)
+        self._desired: deque[tuple[float, float]] = deque(
+            [(0.0, 0.0)] * MEASUREMENT_AGE_MAX_CYCLES, maxlen=MEASUREMENT_AGE_MAX_CYCLES
+        )
 
     def update(
         self,
@@ -122,11 +141,15 @@ class BaseController:
         omega_meas_rad_s: float,
         *,
         stopping: bool = False,
+        v_meas_age_cycles: int | None = None,
+        omega_meas_age_cycles: int | None = None,
     ) -> WheelCommand:
         """Wheel speeds for the references; ``stopping`` (safe state) ramps to zero faster.
 
         Measurements are base_link forward speed [m/s] and yaw rate [rad/s]; NaN counts as
-        "no measurement" (no integration this cycle).
+        "no measurement" (no integration this cycle). ``*_age_cycles``: control cycles since
+        the measurement was sampled (compared with the desired twist of the cycle before
+        that, see module docstring); None compares with this cycle's desired twist.
         """
         c = self.config
         if stopping or ref_age_ns > c.command_timeout_ns:
@@ -139,6 +162,10 @@ class BaseController:
         self.v_cmd_m_s = _step_toward(self.v_cmd_m_s, v_ref, a * dt)
         self.omega_cmd_rad_s = _step_toward(self.omega_cmd_rad_s, w_ref, alpha * dt)
         v, w = self.v_cmd_m_s, self.omega_cmd_rad_s
+        history = self._desired
+        v_then = v if v_meas_age_cycles is None else history[_back(v_meas_age_cycles)][0]
+        w_then = w if omega_meas_age_cycles is None else history[_back(omega_meas_age_cycles)][1]
+        history.append((v, w))  # deque(maxlen): the oldest falls out
         moving = v != 0.0 or w != 0.0
         if not (c.slip_compensation and moving):
             self.v_integral_m_s = self.omega_integral_rad_s = 0.0
@@ -157,12 +184,12 @@ class BaseController:
         if c.slip_compensation and moving and not saturated:
             if math.isfinite(v_meas_m_s):
                 self.v_integral_m_s = _clip(
-                    self.v_integral_m_s + c.ki_v_per_s * (v - v_meas_m_s) * dt,
+                    self.v_integral_m_s + c.ki_v_per_s * (v_then - v_meas_m_s) * dt,
                     c.integral_v_max_m_s,
                 )
             if math.isfinite(omega_meas_rad_s):
                 self.omega_integral_rad_s = _clip(
-                    self.omega_integral_rad_s + c.ki_omega_per_s * (w - omega_meas_rad_s) * dt,
+                    self.omega_integral_rad_s + c.ki_omega_per_s * (w_then - omega_meas_rad_s) * dt,
                     c.integral_omega_max_rad_s,
                 )
         lim = self.wheel_limit_rad_s

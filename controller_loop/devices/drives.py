@@ -2,6 +2,10 @@
 
 Each drive is its own CAN node (NMT, heartbeat, EMCY, feedback TPDO on SYNC) and maps its
 signals of the group setpoint frame (``wheel_setpoints`` / ``arm_setpoints``) as its RPDO.
+The feedback TPDO is synchronous, its transmission type from the DBC (``Codec.sync_multiple``:
+its cycle time over the SYNC's): the arm drives answer every SYNC, the wheel drives every 5th
+(the SYNC frame's counter a multiple of 5; the counter's overflow, 240, keeps the spacing
+regular across its wrap). A lost SYNC is a lost answer, as on a real bus.
 
 Setpoint watchdog: once a drive has received a valid setpoint, more than
 ``setpoint_timeout_ns`` (50 ms by default) without one brings its joint to a controlled stop
@@ -103,7 +107,7 @@ class Drive(DeviceNode):
         self.watchdog_trips = 0
         self.estop = False
         self.seq = 0
-        self._feedback = codec.info(
+        self.feedback_frame = codec.info(
             FrameKind.WHEEL_FEEDBACK if node in WHEEL_NODES else FrameKind.ARM_FEEDBACK, node
         ).name
 
@@ -195,7 +199,7 @@ class WheelDrive(Drive):
     def feedback(self, ticks: int, velocity_rad_s: float, now_ns: int) -> can.Message:
         # the plant's device API reports no wheel motor current: sent as 0 A
         return self.codec.encode_signals(
-            self._feedback,
+            self.feedback_frame,
             None,
             {
                 "position_ticks": wrap_int32(ticks),
@@ -222,7 +226,7 @@ class ArmDrive(Drive):
         self, position_rad: float, velocity_rad_s: float, torque_nm: float, now_ns: int
     ) -> can.Message:
         return self.codec.encode_signals(
-            self._feedback,
+            self.feedback_frame,
             None,
             {
                 "position_rad": _clip(position_rad, ARM_POSITION_RANGE_RAD),
@@ -241,6 +245,7 @@ class WheelDrives:
     def __init__(self, plant: Plant, codec: Codec, config: DriveConfig) -> None:
         self.plant = plant
         self.drives = [WheelDrive(n, codec, config) for n in WHEEL_NODES]
+        self.sync_multiple = codec.sync_multiple(self.drives[0].feedback_frame)
         self._applied: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
         self._dt_s = plant.step_ns * 1e-9
 
@@ -249,7 +254,9 @@ class WheelDrives:
             if d.accept_setpoint(now_ns, tx):
                 d.setpoint_rad_s = float(signals[d.signal])
 
-    def on_sync(self, now_ns: int, tx: list[can.Message]) -> None:
+    def on_sync(self, counter: int, now_ns: int, tx: list[can.Message]) -> None:
+        if counter % self.sync_multiple:
+            return
         drives = [d for d in self.drives if d.operational]
         if not drives:
             return
@@ -282,6 +289,7 @@ class ArmDrives:
     def __init__(self, plant: Plant, codec: Codec, config: DriveConfig) -> None:
         self.plant = plant
         self.drives = [ArmDrive(n, codec, config, k) for k, n in enumerate(ARM_NODES)]
+        self.sync_multiple = codec.sync_multiple(self.drives[0].feedback_frame)
         desc = plant.description
         offsets = plant.arm_encoder_model.offsets_rad
         # the drives' software position limits in their own (encoder) frame
@@ -303,7 +311,9 @@ class ArmDrives:
                 d.setpoint = float(signals[d.signals[mode]])
                 self._dirty = True
 
-    def on_sync(self, now_ns: int, tx: list[can.Message]) -> None:
+    def on_sync(self, counter: int, now_ns: int, tx: list[can.Message]) -> None:
+        if counter % self.sync_multiple:
+            return
         drives = [d for d in self.drives if d.operational]
         if not drives:
             return

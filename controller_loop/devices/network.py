@@ -2,8 +2,9 @@
 
 :meth:`DeviceNetwork.before_step` (at the plant time, before the physics step): receive and
 decode every frame (malformed ones counted by reason and ignored), act on NMT, e-stop,
-SYNC (every operational drive answers with its feedback, sampled now), setpoints and laser
-requests, run the drive watchdogs and apply the drives' commands to the plant.
+SYNC (the operational drives whose feedback is due at its counter answer, sampled now),
+setpoints and laser requests, run the drive watchdogs and apply the drives' commands to the
+plant.
 :meth:`DeviceNetwork.after_step` (at the new plant time): publish the sensor data that fell
 due in the step (IMU samples, laser readings, tool state) and heartbeats. Every frame of a
 period goes out in one batch, in a fixed order, so lock-step runs are deterministic.
@@ -117,8 +118,9 @@ class DeviceNetwork:
         kind = d.kind
         s = d.signals
         if kind == FrameKind.SYNC:
-            self.wheels.on_sync(now_ns, tx)
-            self.arm.on_sync(now_ns, tx)
+            counter = int(s["counter"])
+            self.wheels.on_sync(counter, now_ns, tx)
+            self.arm.on_sync(counter, now_ns, tx)
         elif kind == FrameKind.WHEEL_SETPOINTS:  # fed to the watchdog also under e-stop
             self.wheels.on_setpoints(s, now_ns, tx)
         elif kind == FrameKind.ARM_SETPOINTS:

@@ -29,6 +29,7 @@ from waco_tools.robot.description import load_description
 from waco_tools.scenario.loader import load_scenario
 from waco_tools.scenario.schema import ScriptedMission
 
+MS = 1_000_000
 CONTRACT = {
     topics.LIDAR_POINTS: "sensor_msgs/msg/PointCloud2",
     topics.IMU: "sensor_msgs/msg/Imu",
@@ -58,7 +59,11 @@ def test_log_has_every_contract_topic_at_its_rate(quick_log: Path) -> None:
             assert info[topic].msgtype == msgtype, topic
         assert info[topics.IMU].count == 300  # 200 Hz x 1.5 s
         assert info[topics.LIDAR_POINTS].count == 15
-        assert info[topics.JOINT_STATES].count == 150
+        # one per set of wheel samples (every 5th SYNC, the first with the counter at 5: 8 ms)
+        joints = info[topics.JOINT_STATES]
+        assert (joints.count, joints.first_ns, joints.last_ns) == (149, 8 * MS, 1488 * MS)
+        stamps = [t for _, t, _ in reader.messages([topics.JOINT_STATES])]
+        assert set(np.diff(stamps)) == {10 * MS}
         assert info[topics.LASER_RANGE[0]].count == 30
         meta = reader.metadata()
         assert meta["waco.scenario_name"] == "quick"
@@ -137,8 +142,9 @@ def test_cli_simulate_then_info(tmp_path: Path, quick_scenario_path: Path) -> No
     assert bus["malformed"] == 0 and 0 < bus["bus_load_pct_mean"] <= bus["bus_load_pct_peak"] <= 70
     blf = tmp_path / "x.can.blf"
     assert data["can_log"] == str(blf)
-    # every cycle carries at least SYNC and the 10 drive feedbacks (setpoints go on change)
-    assert sum(1 for _ in read_can_log(blf)) == bus["frames"] > 150 * 11
+    # every cycle carries at least SYNC and the 6 arm feedbacks, every 5th the 4 wheel ones
+    # too (setpoints go on change)
+    assert sum(1 for _ in read_can_log(blf)) == bus["frames"] > 150 * 7 + 30 * 4
     info = subprocess.run([str(waco), "info", str(out), "--json", str(tmp_path / "i.json")],
                           check=True, capture_output=True, text=True)  # fmt: skip
     assert "/lidar/points" in info.stdout

@@ -38,10 +38,22 @@ def test_bus_load_matches_the_bus_load_model(make_plant) -> None:  # type: ignor
     schedule = schedule_from_codec(codec, FD_1M_5M)
     model = evaluate(schedule, 500)
     cyclic_pct = 100.0 * model.cyclic_busy_us / 2000.0
-    # setpoints every cycle: every steady cycle carries SYNC, both setpoint frames and the 10
-    # drive feedbacks, the model's cyclic part
+    wheel = codec.info("feedback_wheel_fl")
+    wheel_pct = (
+        4
+        * 100.0
+        * frame_time_s(
+            FrameShape(wheel.name, wheel.length, fd=wheel.is_fd, brs=wheel.bitrate_switch), FD_1M_5M
+        )
+        / 2e-3
+    )
+    # setpoints every cycle: every steady cycle carries SYNC, both setpoint frames and the 6
+    # arm feedbacks; every 5th the 4 wheel feedbacks too (the model's fullest cycle)
     steady, stats, _ = _steady_load(make_plant, setpoints_on_change=False)
-    assert steady.min() == pytest.approx(cyclic_pct, abs=1e-9)
+    assert steady.min() == pytest.approx(cyclic_pct - wheel_pct, abs=1e-9)
+    with_wheels = steady >= cyclic_pct - 1e-9
+    assert with_wheels.mean() == pytest.approx(0.2, abs=0.01)
+    assert np.all(np.diff(np.flatnonzero(with_wheels)) == 5)
     assert steady.max() <= model.peak_pct  # the model's worst cycle budgets every event
     # the model's mean also counts a laser request every 50 ms; the loop sends it once
     assert stats.bus_load_pct_mean == pytest.approx(model.mean_pct, abs=1.0)
@@ -53,7 +65,7 @@ def test_bus_load_matches_the_bus_load_model(make_plant) -> None:  # type: ignor
                              FD_1M_5M) / 2e-3
         for i in (codec.info("wheel_setpoints"), codec.info("arm_setpoints"))
     )  # fmt: skip
-    assert steady_oc.min() >= cyclic_pct - setpoint_pct - 1e-9
+    assert steady_oc.min() >= cyclic_pct - wheel_pct - setpoint_pct - 1e-9
     assert steady_oc.max() <= model.peak_pct
     assert stats_oc.bus_load_pct_mean < stats.bus_load_pct_mean
     assert c.safe_state is None

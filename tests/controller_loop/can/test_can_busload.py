@@ -29,6 +29,7 @@ from controller_loop.can.busload import (
     schedule_from_codec,
 )
 from controller_loop.can.codec import Codec
+from controller_loop.can.nodes import ARM_NODES, WHEEL_NODES
 
 README = Path(__file__).resolve().parents[3] / "controller_loop" / "can" / "README.md"
 
@@ -180,10 +181,21 @@ def test_chosen_schedule_stays_within_70_percent_at_500_hz(codec: Codec) -> None
     sched = schedule_from_codec(codec)
     report = evaluate(sched, CHOSEN_LOOP_RATE_HZ)
     assert report.peak_pct <= LOAD_LIMIT_PCT
-    assert report.cycle_frames == 13  # SYNC, 2 setpoint frames, 10 drive feedback frames
-    # 1 kHz does not fit: the per-cycle frames alone take more than 70 % of 1 ms
+    # SYNC, 2 setpoint frames, 10 drive feedback frames in the cycle the wheels answer too
+    assert report.cycle_frames == 13
+    every = {s.frame.name: s.every_n_cycles for s in sched.streams if "feedback" in s.frame.name}
+    assert every == {f"feedback_{n.dbc_name}": 1 for n in ARM_NODES} | {
+        f"feedback_{n.dbc_name}": 5 for n in WHEEL_NODES
+    }
+    # 1 kHz does not fit: the SYNC frames of the cycle with wheel feedback alone take more
+    # than 70 % of 1 ms
     assert evaluate(sched, 1000).peak_pct > LOAD_LIMIT_PCT
     assert report.cyclic_busy_us > 0.7 * 1000
+    # the mean counts the wheel feedback at a fifth of the loop rate
+    assert (
+        report.frames_per_s - sum(s.rate_hz for s in sched.streams if s.rate_hz is not None)
+        == 9 * CHOSEN_LOOP_RATE_HZ + 4 * CHOSEN_LOOP_RATE_HZ // 5
+    )
     assert max_loop_rate_hz(sched) >= CHOSEN_LOOP_RATE_HZ
 
 

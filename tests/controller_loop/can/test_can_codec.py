@@ -12,7 +12,15 @@ from typing import Any
 import can
 import pytest
 
-from controller_loop.can.codec import Codec, Decoded, FrameKind, Malformed, MalformedReason
+from controller_loop.can.codec import (
+    DBC_PATH,
+    Codec,
+    Decoded,
+    FrameKind,
+    Malformed,
+    MalformedReason,
+    load_codec,
+)
 from controller_loop.can.nodes import ArmMode, HeartbeatState, Node
 from controller_loop.errors import CanProtocolError
 
@@ -364,3 +372,18 @@ def test_missing_or_broken_dbc_is_a_protocol_error(tmp_path: Path) -> None:
     broken.write_text('BO_ 1 x: 8 a\n SG_ y : 0|99@1+ (1,0) [0|1] "" a\n')
     with pytest.raises(CanProtocolError, match=r"broken\.dbc"):
         Codec(broken)
+
+
+def test_sync_multiple_is_the_cycle_time_over_the_syncs(tmp_path: Path) -> None:
+    codec = load_codec()
+    assert codec.sync_multiple("feedback_wheel_rr") == 5
+    assert codec.sync_multiple("arm_feedback", Node.ARM_J6) == 1
+    # 7 cycles of 2 ms: 14 ms does not divide the counter's 240 (irregular across the wrap)
+    text = DBC_PATH.read_text(encoding="utf-8")
+    wheel_fl = codec.info("feedback_wheel_fl").frame_id
+    line = f'BA_ "GenMsgCycleTime" BO_ {wheel_fl} 10;'
+    assert line in text
+    bad = tmp_path / "bad_cycle.dbc"
+    bad.write_text(text.replace(line, f'BA_ "GenMsgCycleTime" BO_ {wheel_fl} 14;'), "utf-8")
+    with pytest.raises(CanProtocolError, match="feedback_wheel_fl cycle time 14 ms"):
+        Codec(bad).sync_multiple("feedback_wheel_fl")

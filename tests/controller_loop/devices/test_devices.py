@@ -53,15 +53,39 @@ def test_boot_up_pre_operational_then_start(bench: tuple[DeviceNetwork, Master])
     net.step_plant()
     assert not of_kind(m.collect(), "wheel_feedback")  # pre-operational: no PDOs
     m.send("nmt", command=int(NmtCommandSpecifier.START), node_id=0)
-    m.send("sync", counter=2)
+    m.send("sync", counter=5)
     net.step_plant()
     fb = [d for d in m.collect() if d.kind in ("wheel_feedback", "arm_feedback")]
     assert sorted(d.node for d in fb) == sorted(WHEEL_NODES + ARM_NODES)
     assert {d.signals["seq"] for d in fb} == {0}
     assert all(d.signals["status_word"] & DriveStatus.OPERATION_ENABLED for d in fb)
-    m.send("sync", counter=3)
+    m.send("sync", counter=6)
     net.step_plant()
     assert {d.signals["seq"] for d in of_kind(m.collect(), "arm_feedback")} == {1}
+
+
+def test_drives_answer_the_syncs_of_their_transmission_type(
+    bench: tuple[DeviceNetwork, Master],
+) -> None:
+    """Arm drives answer every SYNC, wheel drives the SYNCs whose counter is a multiple of 5
+    (the DBC's 10 ms against the SYNC's 2 ms), also across the counter's wrap at 240."""
+    net, m = bench
+    start(net, m)
+    counters = [*range(1, 241), *range(1, 21)]
+    answered: dict[str, list[int]] = {"wheel_feedback": [], "arm_feedback": []}
+    for counter in counters:
+        m.send("sync", counter=counter)
+        net.step_plant()
+        frames = m.collect()
+        for kind, seen in answered.items():
+            got = of_kind(frames, kind)
+            if got:
+                assert len(got) == (4 if kind == "wheel_feedback" else 6)
+                seen.append(counter)
+    assert answered["arm_feedback"] == counters
+    assert answered["wheel_feedback"] == [c for c in counters if c % 5 == 0]
+    assert net.codec.sync_multiple("feedback_wheel_fl") == 5
+    assert net.codec.sync_multiple("feedback_arm_j1") == 1
 
 
 def test_heartbeats_on_the_staggered_grid(bench: tuple[DeviceNetwork, Master]) -> None:
@@ -115,10 +139,10 @@ def test_wheel_setpoints_reach_the_plant_and_the_watchdog_stops_them(
     # controlled stop: 3 rad/s at 20 rad/s^2 takes 150 ms; after 200 ms the wheels stand
     assert [d.command_rad_s for d in net.wheels.drives] == [0.0] * 4
     assert np.all(np.abs(net.plant.read_wheel_encoders().velocity_rad_s) < 0.05)
-    m.send("sync", counter=1)
+    m.send("sync", counter=5)
     net.step_plant()
     fb = of_kind(m.collect(), "wheel_feedback")
-    assert all(d.signals["status_word"] & DriveStatus.WATCHDOG_STOP for d in fb)
+    assert len(fb) == 4 and all(d.signals["status_word"] & DriveStatus.WATCHDOG_STOP for d in fb)
     m.send("wheel_setpoints", **wheel_sp(1.0))  # setpoints back: error reset, resume
     net.step_plant()
     reset = of_kind(m.collect(), "emcy")

@@ -154,4 +154,5 @@ def test_estimators_only_ever_get_a_sensor_log(quick_mcap: Path, quick_model: Pa
             drive(reader, pipe, None)  # type: ignore[arg-type]
         assert topics.GT_BASE_POSE not in SensorLog(reader).topics()
     gt = read_ground_truth(quick_mcap, 0, 10**10)  # the scorer reads it separately
-    assert gt is not None and gt.n == 600
+    # 100 Hz with the wheel samples (every 5th SYNC; the first at 8 ms) over the 6 s run
+    assert gt is not None and gt.n == 599
