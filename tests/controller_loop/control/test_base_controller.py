@@ -116,3 +116,34 @@ def test_outputs_finite_and_within_limits_for_any_input(desc: RobotDescription) 
         cmd = ctl.update(dt, vals[0], vals[1], int(rng.integers(0, 10**9)), vals[2], vals[3])
         w = np.array(cmd.wheel_rad_s)
         assert np.all(np.isfinite(w)) and np.all(np.abs(w) <= lim)
+
+
+def test_delayed_measurements_are_compared_with_the_desired_twist_of_their_time(
+    desc: RobotDescription,
+) -> None:
+    """A base that tracks perfectly, seen through wheel feedback sampled every 5th cycle (the
+    desired twist of the cycle before the sample): with the sample's age the integrals stay
+    at zero through the ramps; compared with the current desired twist they wind up."""
+
+    def run(with_age: bool) -> tuple[float, float]:
+        ctl = BaseController(desc, BaseControlConfig())
+        desired: list[tuple[float, float]] = [(0.0, 0.0)]  # what the base realised per cycle
+        sample, sample_cycle = (0.0, 0.0), 0
+        worst_v = worst_w = 0.0
+        for k in range(1, 1501):  # ramps up to 0.4 m/s and 0.5 rad/s, then steady
+            if k % 5 == 0:
+                sample, sample_cycle = desired[k - 1], k  # sampled on this cycle's SYNC
+            age = k - sample_cycle
+            cmd = ctl.update(
+                DT, 0.4, 0.5, 0, sample[0], sample[1],
+                v_meas_age_cycles=age if with_age else None,
+                omega_meas_age_cycles=age if with_age else None,
+            )  # fmt: skip
+            desired.append((cmd.v_cmd_m_s, cmd.omega_cmd_rad_s))
+            worst_v = max(worst_v, abs(cmd.v_integral_m_s))
+            worst_w = max(worst_w, abs(cmd.omega_integral_rad_s))
+        return worst_v, worst_w
+
+    assert run(with_age=True) == (0.0, 0.0)
+    v_lag, w_lag = run(with_age=False)
+    assert v_lag > 1e-3 and w_lag > 1e-2
