@@ -132,8 +132,9 @@ def bench_rrt(seeds: int) -> dict[str, Any]:
     for b in goals.values():
         n = 0
         while n < 5:
-            r, a = rng.uniform(3.0, 6.0), rng.uniform(-np.pi, np.pi)
-            s0 = np.array([b[0] + r * np.cos(a), b[1] + r * np.sin(a), rng.uniform(-np.pi, np.pi)])
+            dist, bearing = rng.uniform(3.0, 6.0), rng.uniform(-np.pi, np.pi)
+            s0 = np.array([b[0] + dist * np.cos(bearing), b[1] + dist * np.sin(bearing),
+                           rng.uniform(-np.pi, np.pi)])  # fmt: skip
             inside = 0.5 < s0[0] < 19.5 and 0.5 < s0[1] < 15.5  # in the hall
             if not (inside and chk.pose_free(s0)):
                 continue

@@ -81,13 +81,13 @@ class _Capture:
                 calls.append((np.array(prepared.points_lidar_m), np.array(T_init)))
                 return register(prepared, T_init)
 
-            pipe.matcher.register_prepared = recording  # type: ignore[method-assign]
+            pipe.matcher.register_prepared = recording  # type: ignore[method-assign,assignment]
             try:
                 return orig(pipe, scan)
             finally:
                 del pipe.matcher.register_prepared
 
-        LocalizationPipeline._process = process  # type: ignore[method-assign]
+        LocalizationPipeline._process = process  # type: ignore[method-assign,assignment]
         return self
 
     def __exit__(self, *exc: object) -> None:
