@@ -9,7 +9,9 @@ the robot computer, one for the device network), wires the :class:`Controller` a
   before and after every physics step) exactly one period after the controller's write. The
   run is deterministic: same seed, same bytes in the MCAP and in the CAN log.
 - ``realtime``: :class:`WallClock` for the controller, and a thread that services the
-  devices and steps the plant on the wall clock (catching up when it falls behind).
+  devices and steps the plant on the wall clock (catching up when it falls behind). While it
+  runs, the interpreter's thread switch interval is 0.2 ms (``REALTIME_SWITCH_INTERVAL_S``;
+  a process-wide setting, restored afterwards).
 
 Fault injection (:class:`FaultConfig`) wraps each receiving port (:class:`FaultyPort`):
 frames are lost at random (seeded RNG) and/or held for an extra latency, and frame ids can be
@@ -28,6 +30,7 @@ from __future__ import annotations
 import itertools
 import logging
 import queue
+import sys
 import threading
 from collections import Counter, deque
 from collections.abc import Callable
@@ -57,6 +60,14 @@ log = logging.getLogger(__name__)
 ClockKind = Literal["lockstep", "realtime"]
 _channels = itertools.count()
 MAX_PLANT_CATCH_UP = 5  # real time: steps of lag the plant thread catches up at once
+# Real time: the interpreter's thread switch interval while the plant thread runs (Python's
+# default is 5 ms: a thread that wants the GIL may wait that long, so the controller's tick
+# started up to 5 ms late behind the plant and the plant fell behind the controller's spin).
+# Measured on the quick rig (2 cores, 4 s, two runs each): lateness p50 / p99 / max 1.0-1.5 /
+# 6.2-9.7 / 41-50 ms at 5 ms, 0.61 / 1.3 / 4.4 ms at 0.5 ms, 0.28 / 0.98 / 4.1 ms at 0.2 ms;
+# skipped cycles 1106-1858 against 320-331; the 5 ms runs ended in safe state (a wheel drive's
+# feedback late), the others did not. Below 0.2 ms the switching itself costs plant steps.
+REALTIME_SWITCH_INTERVAL_S = 0.0002
 
 
 class RigVirtualBus(TrackedVirtualBus):
@@ -437,6 +448,8 @@ class HilRig:
             end_ns = self.plant.time_ns + self.period_ns  # the period after the last write
             self.clock.wait_until(end_ns)
         else:
+            interval_s = sys.getswitchinterval()
+            sys.setswitchinterval(REALTIME_SWITCH_INTERVAL_S)
             self._start_plant_thread()
             try:
                 self.executive.run(cycles=cycles, until=until)
@@ -444,6 +457,7 @@ class HilRig:
                 self._stop_plant_thread()
                 if self.mission_link is not None:
                     self.mission_link.task.join()
+                sys.setswitchinterval(interval_s)
             end_ns = self.clock.now_ns()
         self._flush(end_ns)
 

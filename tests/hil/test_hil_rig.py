@@ -4,6 +4,7 @@ and shuts down cleanly (no timing assertions)."""
 from __future__ import annotations
 
 import itertools
+import sys
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ from controller_loop.can.busload import (
 from controller_loop.can.codec import load_codec
 from controller_loop.controller import ControllerConfig
 from controller_loop.errors import LoopError
-from controller_loop.hil import FaultConfig, HilRig
+from controller_loop.hil import REALTIME_SWITCH_INTERVAL_S, FaultConfig, HilRig
 
 MS = 1_000_000
 
@@ -103,12 +104,19 @@ def test_setpoints_go_out_on_change_and_at_least_every_event_timer(make_plant) -
 
 
 def test_realtime_rig_runs_and_shuts_down(make_plant) -> None:  # type: ignore[no-untyped-def]
-    with make_plant() as plant, HilRig(plant, mission=ProfileMission(), clock="realtime") as rig:
+    interval_s = sys.getswitchinterval()
+    seen: list[float] = []
+    with make_plant() as plant, HilRig(plant, mission=ProfileMission(), clock="realtime",
+                                       on_tick=lambda *_: seen.append(sys.getswitchinterval())
+                                       ) as rig:  # fmt: skip
         rig.run(0.3)
         cycles = rig.timing().cycles
         steps = rig.plant_steps
         booted = rig.controller.started_ns is not None
     assert cycles >= 150 and steps > 0 and booted  # timing itself is never asserted
+    # the short switch interval holds while the plant thread runs, and is given back
+    assert seen[:-1] == pytest.approx([REALTIME_SWITCH_INTERVAL_S] * (len(seen) - 1), rel=1e-6)
+    assert sys.getswitchinterval() == interval_s
 
 
 def test_bad_configuration_is_refused(make_plant) -> None:  # type: ignore[no-untyped-def]
