@@ -81,6 +81,22 @@ def test_safe_state_when_one_drive_stops_reporting(make_plant) -> None:  # type:
     assert 18 * MS < c.safe_events[0].stamp_ns - t_block <= 24 * MS
 
 
+def test_safe_state_when_one_wheel_drive_stops_reporting(make_plant) -> None:  # type: ignore[no-untyped-def]
+    """A wheel drive answers every 5th SYNC (10 ms): its stale-feedback limit is 50 ms."""
+    codec = load_codec()
+    feedback_rl = codec.info("wheel_feedback", Node.WHEEL_RL).frame_id
+    with make_plant() as plant, HilRig(plant, mission=ProfileMission(DRIVING)) as rig:
+        rig.run_cycles(500)
+        assert rig.controller.safe_state is None
+        t_block = plant.time_ns
+        rig.block(feedback_rl)
+        rig.run_cycles(100)
+        c = rig.controller
+    assert c.safe_state == f"no feedback from {Node.WHEEL_RL.dbc_name}"
+    # the last answer came at most 10 ms before the block: > 50 ms after it
+    assert 40 * MS < c.safe_events[0].stamp_ns - t_block <= 54 * MS
+
+
 def test_safe_state_on_an_estop_frame(make_plant) -> None:  # type: ignore[no-untyped-def]
     codec = load_codec()
     with make_plant() as plant:
