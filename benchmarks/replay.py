@@ -95,14 +95,21 @@ class _Capture:
 
 
 def run(log_path: Path | None = None, n_baseline_scans: int = 40) -> dict[str, Any]:
-    """Run the benchmark; returns a JSON-serialisable dict."""
-    tmp = Path(tempfile.mkdtemp(prefix="waco_bench_replay_"))
+    """Run the benchmark; returns a JSON-serialisable dict. Without ``log_path`` a paper-site
+    log is simulated into a temporary folder (removed afterwards, with the replays' output)."""
+    with tempfile.TemporaryDirectory(prefix="waco_bench_replay_") as tmp:
+        return _run(Path(tmp), log_path, n_baseline_scans)
+
+
+def _run(tmp: Path, log_path: Path | None, n_baseline_scans: int) -> dict[str, Any]:
     result: dict[str, Any] = {"load_average_1min_start": os.getloadavg()[0]}
     if log_path is None:
         t0 = time.perf_counter()
         log_path = simulate_paper_site(tmp / "paper_site.mcap")
         result["simulate_s"] = time.perf_counter() - t0
-    result["log"] = str(log_path)
+        result["log"] = "simulated (paper_site, removed after the run)"
+    else:
+        result["log"] = str(log_path)
     out = tmp / "result.mcap"
     # REPEATS replays of the same log (the first also captures the ICP inputs for the
     # baseline); the figures below are the run with the median real-time factor
