@@ -4,6 +4,7 @@ heartbeat), malformed frames counted and ignored, and the rig's clean shutdown."
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hil_missions import ProfileMission
 from hil_probe import Probe
 
@@ -65,36 +66,32 @@ def test_safe_state_when_imu_frames_stop(make_plant) -> None:  # type: ignore[no
     assert emcy == 0  # the controller kept commanding: no drive timed out
 
 
-def test_safe_state_when_one_drive_stops_reporting(make_plant) -> None:  # type: ignore[no-untyped-def]
-    """One arm drive's feedback TPDO blocked: the stale-encoder check (20 ms) names it."""
-    codec = load_codec()
-    feedback_j4 = codec.info("arm_feedback", Node.ARM_J4).frame_id
+@pytest.mark.parametrize(
+    ("kind", "node", "after_ms"),
+    [
+        # arm drives answer every SYNC: the last answer came with the SYNC of the cycle before
+        # the block, the 20 ms limit passes 18-24 ms after it
+        ("arm_feedback", Node.ARM_J4, (18, 24)),
+        # wheel drives answer every 5th SYNC (10 ms): the last answer came at most 10 ms before
+        # the block, the 50 ms limit passes 40-54 ms after it
+        ("wheel_feedback", Node.WHEEL_RL, (40, 54)),
+    ],
+)
+def test_safe_state_when_one_drive_stops_reporting(
+    make_plant, kind: str, node: Node, after_ms: tuple[int, int]
+) -> None:  # type: ignore[no-untyped-def]
+    """One drive's feedback TPDO blocked: the stale-feedback check names it."""
+    feedback = load_codec().info(kind, node).frame_id
     with make_plant() as plant, HilRig(plant, mission=ProfileMission(DRIVING)) as rig:
         rig.run_cycles(500)
         assert rig.controller.safe_state is None
         t_block = plant.time_ns
-        rig.block(feedback_j4)
+        rig.block(feedback)
         rig.run_cycles(100)
         c = rig.controller
-    assert c.safe_state == f"no feedback from {Node.ARM_J4.dbc_name}"
-    # the last feedback came with the SYNC of the cycle before the block: > 20 ms after it
-    assert 18 * MS < c.safe_events[0].stamp_ns - t_block <= 24 * MS
-
-
-def test_safe_state_when_one_wheel_drive_stops_reporting(make_plant) -> None:  # type: ignore[no-untyped-def]
-    """A wheel drive answers every 5th SYNC (10 ms): its stale-feedback limit is 50 ms."""
-    codec = load_codec()
-    feedback_rl = codec.info("wheel_feedback", Node.WHEEL_RL).frame_id
-    with make_plant() as plant, HilRig(plant, mission=ProfileMission(DRIVING)) as rig:
-        rig.run_cycles(500)
-        assert rig.controller.safe_state is None
-        t_block = plant.time_ns
-        rig.block(feedback_rl)
-        rig.run_cycles(100)
-        c = rig.controller
-    assert c.safe_state == f"no feedback from {Node.WHEEL_RL.dbc_name}"
-    # the last answer came at most 10 ms before the block: > 50 ms after it
-    assert 40 * MS < c.safe_events[0].stamp_ns - t_block <= 54 * MS
+    assert c.safe_state == f"no feedback from {node.dbc_name}"
+    lo, hi = after_ms
+    assert lo * MS < c.safe_events[0].stamp_ns - t_block <= hi * MS
 
 
 def test_safe_state_on_an_estop_frame(make_plant) -> None:  # type: ignore[no-untyped-def]
