@@ -87,17 +87,19 @@ def measure_codec(codec: Codec | None = None, repeats: int = 200) -> list[FrameT
 
 
 def cycle_cost_us(rows: list[FrameTiming]) -> dict[str, float]:
-    """Codec time per 500 Hz cycle on each side (SYNC, 2 setpoint frames, 10 feedback frames,
+    """Codec time per 500 Hz cycle on each side (SYNC, 2 setpoint frames, the drives' feedback
+    at their SYNC multiples of the DBC: 6 arm frames every cycle, 4 wheel frames every 5th,
     plus the average share of IMU 200 Hz, tool 100 Hz, laser 20 Hz and 14 heartbeats at 10 Hz);
     the plant side is assumed to decode each received frame once and dispatch it to devices.
     """
+    codec = load_codec()
     by = {r.name: r for r in rows}
     per_cycle = {
         "sync": 1.0,
         "wheel_setpoints": 1.0,
         "arm_setpoints": 1.0,
-        "feedback_wheel_fl": 4.0,
-        "feedback_arm_j1": 6.0,
+        "feedback_wheel_fl": 4.0 / codec.sync_multiple("feedback_wheel_fl"),
+        "feedback_arm_j1": 6.0 / codec.sync_multiple("feedback_arm_j1"),
         "imu_data": 200 / 500,
         "tool_state": 100 / 500,
         "laser_ranges": 20 / 500,
