@@ -239,6 +239,11 @@ class Controller:
         # ---- per-source arrival times (controller clock) for the staleness checks
         self._last_wheel_ns = [-1] * 4
         self._last_arm_ns = [-1] * 6
+        # (arrival times, stale limit, nodes) of each drive group, for _check_sensors
+        self._feedback_limits = (
+            (self._last_wheel_ns, cfg.stale_wheel_feedback_ns, WHEEL_NODES),
+            (self._last_arm_ns, cfg.stale_arm_feedback_ns, ARM_NODES),
+        )
         self._last_imu_ns = -1
         self._arm_seen = [False] * 6
         # ---- outputs of this tick for the recorder
@@ -510,10 +515,7 @@ class Controller:
         if started is None:
             return
         cfg = self.config
-        for last_ns, limit, nodes in (
-            (self._last_wheel_ns, cfg.stale_wheel_feedback_ns, WHEEL_NODES),
-            (self._last_arm_ns, cfg.stale_arm_feedback_ns, ARM_NODES),
-        ):
+        for last_ns, limit, nodes in self._feedback_limits:
             oldest = min(last_ns)  # -1: not heard yet
             if oldest >= 0 and now_ns - oldest <= limit:
                 continue
