@@ -1,10 +1,11 @@
 """The paper's experiment end to end (issue 7): ``waco demo`` in its default mode.
 
-Calibration routine (20 poses) beside one A -> B -> C loop with the trolley dropped on the path,
-then 27 paired experiments (each dot from a random start 2.5-4 m away, HAL solved with the
-uncalibrated and the calibrated head, one dot each), replay of the loop, evaluation. Reports
-Table I per head beside the paper, the wall time against the 10-minute goal, the per-unit
-simulated and wall times, and the calibration's beam direction errors.
+Calibration routine (16 poses) beside one A -> B -> C loop with the trolley dropped on the path,
+then 27 paired experiments (each dot from a random start 2.5-4 m away; the paper's HAL routine
+solved with the uncalibrated and the calibrated head, one dot each, and waco's planned routine
+with the calibrated head, a third dot), replay of the loop, evaluation. Reports Table I per
+head beside the paper, the wall time against the 10-minute goal, the per-unit simulated and
+wall times, and the calibration's beam direction errors.
 """
 
 from __future__ import annotations
@@ -16,8 +17,8 @@ from typing import Any
 import numpy as np
 
 
-def run(mode: str = "default", hal_routine: str = "paper") -> dict[str, Any]:
-    from waco_tools.demo import run_demo
+def run(mode: str = "default", hal_routine: str = "both") -> dict[str, Any]:
+    from waco_tools.demo import demo_heads, run_demo
 
     with tempfile.TemporaryDirectory(prefix="waco_bench_demo_") as tmp:
         res = run_demo(
@@ -54,7 +55,7 @@ def run(mode: str = "default", hal_routine: str = "paper") -> dict[str, Any]:
             "placed": res["loop"]["placed"],
             "failed": len(res["loop"]["failed"]),
         }
-    for head in ("uncalibrated", "calibrated"):
+    for head in demo_heads(hal_routine):  # type: ignore[arg-type]
         out[head] = _table_i(res[head]["locations"])
         out[head]["failed_dots"] = len(res[head]["failed_dots"])
         # the same dots against the simulator's exact marker tip (no total-station noise)

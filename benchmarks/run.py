@@ -33,7 +33,7 @@ BENCHMARKS: list[tuple[str, str]] = [
     ("benchmarks.replay", "Replay (issue 5)"),
     ("benchmarks.hal", "HAL and calibration (issue 6)"),
     ("benchmarks.demo", "Paper experiment (issue 7)"),
-    ("benchmarks.demo_planned", "Paper experiment with waco's HAL planner (issue 7)"),
+    ("benchmarks.demo_paper", "Paper experiment, both heads on the paper's HAL routine (issue 7)"),
 ]
 
 # (module, flattened key, comparison, goal, what) — the issues' targets
@@ -65,26 +65,21 @@ TARGETS: list[tuple[str, str, str, float, str]] = [
     ("benchmarks.hal", "solve_18_beams.median_ms", "<=", 20.0,
      "issue 6: HAL solve, 18 beams, median [ms]"),
     ("benchmarks.demo", "wall_s", "<=", 600.0, "issue 7: make demo (default mode) wall time [s]"),
+    # waco's result: the calibrated head through the planned HAL routine, measured through
+    # the total station (its floor for a perfect robot: 0.94 mm absolute, 1.33 mm relative)
+    # and against the simulator's exact dots (the robot without the instrument)
     *[
-        ("benchmarks.demo", f"calibrated.{loc}.{key}", "<=", goal,
-         f"issue 7: calibrated head, {loc}, {what} [mm]")
+        ("benchmarks.demo", f"calibrated{truth}.{loc}.{key}", "<=", goal,
+         f"issue 7: calibrated head, planned HAL routine, {loc}, {what}{how} [mm]")
+        for truth, how in (("", ", total station"), ("_true", ", exact dots"))
         for loc in "ABC"
         for key, goal, what in (("mean_abs_mm", 2.0, "mean absolute"),
                                 ("mean_rel_mm", 1.0, "mean relative"))
     ],
+    # the paper's routine after calibration: C's inclined floor stays (the paper's mechanism)
     *[
-        ("benchmarks.demo_planned", f"calibrated.{loc}.{key}", "<=", goal,
-         f"issue 7: calibrated head, planned HAL routine, {loc}, {what} [mm]")
-        for loc in "ABC"
-        for key, goal, what in (("mean_abs_mm", 2.0, "mean absolute"),
-                                ("mean_rel_mm", 1.0, "mean relative"))
-    ],
-    # the same dots against the simulator's exact tips: the robot without the instrument
-    *[
-        (bench, f"calibrated_true.{loc}.mean_rel_mm", "<=", 1.0,
-         f"issue 7: calibrated head{how}, {loc}, mean relative, exact dots [mm]")
-        for bench, how in (("benchmarks.demo", ""),
-                           ("benchmarks.demo_planned", ", planned HAL routine"))
+        ("benchmarks.demo_paper", f"calibrated.{loc}.mean_abs_mm", "<=", 2.0,
+         f"issue 7: calibrated head, the paper's HAL routine, {loc}, mean absolute [mm]")
         for loc in "ABC"
     ],
 ]  # fmt: skip
@@ -172,8 +167,14 @@ def main() -> None:
             results[module] = {"error": traceback.format_exc(limit=3)}
         wall[module] = time.perf_counter() - t
         machines[module] = _machine()
-    for module, entry in previous.items():
-        if module not in results and isinstance(entry, dict) and "result" in entry:
+    listed = {module for module, _ in BENCHMARKS}
+    for module, entry in previous.items():  # (a module no longer listed is dropped)
+        if (
+            module in listed
+            and module not in results
+            and isinstance(entry, dict)
+            and ("result" in entry)
+        ):
             results[module] = entry["result"]
             wall[module] = float(entry.get("wall_s", float("nan")))
             machines[module] = entry.get("machine", {})

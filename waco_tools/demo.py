@@ -43,16 +43,49 @@ ROOT = Path(__file__).resolve().parents[1]
 PAPER_SITE = ROOT / "datasets" / "scenarios" / "paper_site.yaml"
 PAPER_SITE_MODEL = ROOT / "datasets" / "models" / "paper_site_as_planned.obj"
 
-HalRoutine = Literal["paper", "planned"]
+#: the experiments' HAL routines (see :data:`HEAD_ROUTINES`)
+HalRoutine = Literal["both", "paper", "planned", "all"]
+HAL_ROUTINE_CHOICES: tuple[HalRoutine, ...] = ("both", "paper", "planned", "all")
 Mode = Literal["quick", "default", "full"]
 
 # where the robot stands for the calibration routine: facing the south-west corner of the hall,
 # where the floor, the walls S and W and the stub RA give non-parallel modeled planes
 CALIBRATION_STANCE = (1.0, 1.5, -150.0)
-CALIBRATION_POSES = {"quick": 16, "default": 20, "full": 40}
+# measured at the stance (2026-12-14): 16 poses (62 s simulated) brought the beam directions to
+# 0.011 / 0.008 / 0.017 deg, 20 poses (80 s, two of them dropped by the planner) to 0.087 /
+# 0.012 / 0.006 deg: the extra poses cost time and did not help the worst beam
+CALIBRATION_POSES = {"quick": 16, "default": 16, "full": 40}
 LOOPS = {"quick": 0, "default": 1, "full": 3}  # A -> B -> C cycles
 NOMINAL_CALIBRATION = ROOT / "calibration" / "nominal.yaml"
 HEADS = ("uncalibrated", "calibrated")
+PAPER_HEAD = "calibrated_paper"  # with 'all': the calibrated head through the paper's routine
+#: the placements of each dot per ``hal_routine``: (head name, its calibration, HAL routine).
+#: ``both`` (the default) is the paper's experiment for the uncalibrated head (its routine)
+#: and waco's system for the calibrated one (the planned routine): both routines are measured
+#: from each approach (once where they choose the same head roll). ``paper`` and ``planned``
+#: put both heads on one routine (``paper`` isolates what the calibration changes); ``all``
+#: places a third dot, the calibrated head through the paper's routine.
+HEAD_ROUTINES: dict[str, tuple[tuple[str, str, str], ...]] = {
+    "both": (("uncalibrated", "uncalibrated", "paper"), ("calibrated", "calibrated", "planned")),
+    "paper": (("uncalibrated", "uncalibrated", "paper"), ("calibrated", "calibrated", "paper")),
+    "planned": (
+        ("uncalibrated", "uncalibrated", "planned"), ("calibrated", "calibrated", "planned"),
+    ),
+    "all": (
+        ("uncalibrated", "uncalibrated", "paper"), ("calibrated", "calibrated", "planned"),
+        (PAPER_HEAD, "calibrated", "paper"),
+    ),
+}  # fmt: skip
+
+
+def demo_heads(hal_routine: HalRoutine) -> tuple[str, ...]:
+    """The placements of each dot (head names) for ``hal_routine``."""
+    return tuple(name for name, _, _ in HEAD_ROUTINES[hal_routine])
+
+
+def head_routines(hal_routine: HalRoutine) -> dict[str, str]:
+    """Head name -> the HAL routine its dots come from, for ``hal_routine``."""
+    return {name: routine for name, _, routine in HEAD_ROUTINES[hal_routine]}
 
 
 @dataclass(frozen=True)
@@ -62,6 +95,7 @@ class Unit:
     name: str
     seed: int
     heads: tuple[tuple[str, str], ...] = ()  # (name, calibration YAML)
+    head_routines: tuple[tuple[str, str], ...] = ()  # (name, HAL routine), default hal_routine
     calibration: str = str(NOMINAL_CALIBRATION)  # the robot's own (HAL poses, loop HAL)
     dot_ids: tuple[str, ...] = ()
     start_pose: tuple[float, float, float] | None = None  # x, y, yaw_deg
@@ -142,7 +176,8 @@ def _simulate_unit(unit: Unit, scenario: str, out_dir: str) -> dict[str, Any]:
         start_pose=unit.start_pose,
         loop=unit.loops > 0,
         heads=dict(unit.heads),
-        hal_routine=unit.hal_routine,
+        head_routines=dict(unit.head_routines),
+        hal_routine="planned" if unit.hal_routine == "planned" else "paper",
     )
     if unit.loops > 1:
         mission = loaded.spec.mission.model_copy(update={"loops": unit.loops})
@@ -174,9 +209,11 @@ def _simulate_unit(unit: Unit, scenario: str, out_dir: str) -> dict[str, Any]:
 
 
 def plan_units(
-    mode: Mode, heads: dict[str, Path], seed: int, hal_routine: HalRoutine = "paper"
+    mode: Mode, heads: dict[str, Path], seed: int, hal_routine: HalRoutine = "both"
 ) -> list[Unit]:
-    """The experiments: one paired unit per dot (random start) over ``heads``."""
+    """The experiments: one paired unit per dot (random start), its placements those of
+    :data:`HEAD_ROUTINES` for ``hal_routine`` (``heads``: the uncalibrated and the calibrated
+    head's calibration files)."""
     from controller_loop.missions.experiment import random_start_poses
     from waco_tools.scenario.loader import load_scenario
     from waco_tools.tasks import task_poses
@@ -187,12 +224,15 @@ def plan_units(
         dots = [d for d in dots if d.index == 4]  # the centre dot of each pattern
     rng = np.random.default_rng(seed)
     starts = random_start_poses(loaded, dots, rng)
-    pairs = tuple((name, str(path)) for name, path in heads.items())
+    placements = HEAD_ROUTINES[hal_routine]
+    pairs = tuple((name, str(heads[head])) for name, head, _ in placements)
+    routines = tuple((name, routine) for name, _, routine in placements)
     return [
         Unit(
             d.dot_id,
             seed + i,
             pairs,
+            routines,
             dot_ids=(d.dot_id,),
             start_pose=starts[i],
             hal_routine=hal_routine,
@@ -340,14 +380,16 @@ def run_demo(
     *,
     workers: int = 2,
     seed: int = 2019,
-    hal_routine: HalRoutine = "paper",
+    hal_routine: HalRoutine = "both",
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Run the whole demo into ``out_dir``; returns the JSON summary (also ``demo.json``).
 
-    ``hal_routine``: the experiments' HAL routine, the paper's (the task's head roll, six
-    poses) or waco's planned one (:func:`waco_tools.hal.planning.plan_hal`: the roll whose
-    references keep the predicted error smallest)."""
+    ``hal_routine``: the experiments' HAL routine per head (:data:`HEAD_ROUTINES`): the
+    paper's (the task's head roll, six poses) or waco's planned one
+    (:func:`waco_tools.hal.planning.plan_hal`: the roll whose references keep the predicted
+    error smallest). The summary's ``locations`` are the calibrated head's. The loop (scored
+    for localization) runs the paper's routine unless ``planned``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     say = progress or (lambda _msg: None)
@@ -360,7 +402,8 @@ def run_demo(
         loop_future = None
         if LOOPS[mode]:
             say(f"A -> B -> C loop x{LOOPS[mode]} with an obstacle dropped on the path ...")
-            loop_unit = Unit("loop", seed + 1000, loops=LOOPS[mode], hal_routine=hal_routine)
+            loop_routine: HalRoutine = "planned" if hal_routine == "planned" else "paper"
+            loop_unit = Unit("loop", seed + 1000, loops=LOOPS[mode], hal_routine=loop_routine)
             loop_future = pool.submit(_simulate_unit, loop_unit, str(PAPER_SITE), str(out_dir))
         calib = _result(calib_future, "calibration")
         errs = ", ".join(
@@ -395,13 +438,15 @@ def run_demo(
     out["replay"] = replay
     if loop_sim is not None:
         out["loop"] = replay
-    for head in HEADS:
+    heads_placed = demo_heads(hal_routine)
+    for head in heads_placed:
         say(f"evaluating the {head} head ...")
         runs = [sim["runs"]["total_station"][head] for sim in sims]
         out[head] = evaluate_head(head, runs, out_dir, trajectory)
         exact = [sim["runs"]["simulator"][head] for sim in sims]
         out[head]["locations_true"] = true_locations(exact)
     out["total_station_floor_mm"] = total_station_floor_mm()
+    out["head_routines"] = head_routines(hal_routine)
     out["locations"] = out["calibrated"]["locations"]
     out["locations_true"] = out["calibrated"]["locations_true"]
     out["ape_rmse_m"] = out["calibrated"]["ape_rmse_m"]

@@ -29,7 +29,9 @@ Options of :class:`ExperimentMissionRunner` (``make_mission(loaded, **options)``
 - ``config``: a :class:`ManagerConfig` or a dict of its fields to override;
 - ``heads``: a paired experiment, ``{name: calibration YAML or SensorHeadCalibration}``: each
   dot's HAL readings are solved once per head and one dot is placed per head from the same
-  approach, reported with the head's name (``/tasks/status`` field ``head``).
+  approach, reported with the head's name (``/tasks/status`` field ``head``);
+- ``head_routines``: ``{head name: 'paper' | 'planned'}``, the HAL routine each head's readings
+  come from (default ``hal_routine``): each distinct routine is measured once per dot.
 
 Building-task errors — a task on a face that does not exist or off its face
 (:func:`waco_tools.tasks.task_poses`), a dot out of the arm's reach from any stance, a stance
@@ -95,6 +97,8 @@ class ExperimentUnitMission(ExperimentMission):
     commands: list[tuple[float, Literal["pause", "resume", "abort"]]] = Field(default_factory=list)
     # a paired experiment: head calibration name -> calibration YAML; one dot per head
     heads: dict[str, str] = Field(default_factory=dict)
+    # head name -> its HAL routine (default hal_routine)
+    head_routines: dict[str, Literal["paper", "planned"]] = Field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -319,13 +323,15 @@ def unit_scenario(
     hal_routine: Literal["paper", "planned"] = "paper",
     commands: Sequence[tuple[float, str]] = (),
     heads: Mapping[str, str | Path] | None = None,
+    head_routines: Mapping[str, str] | None = None,
 ) -> LoadedScenario:
     """The scenario of one unit, to run with ``simulate(unit_loaded, out)``: mission
     ``experiment`` on ``dot_ids`` (or ``unit.dot_id``) only and/or, with ``loop``, the loops;
     the robot (plant, log metadata, localization's first guess) starting at ``start_pose``
     (or ``unit.start``; default the scenario's ``robot.start``). ``heads`` (name ->
-    calibration YAML) makes it a paired experiment: one dot per head from the same approach
-    (see :class:`~controller_loop.missions.manager.Manager`)."""
+    calibration YAML) makes it a paired experiment: one dot per head from the same approach,
+    ``head_routines`` (name -> routine) the HAL routine of each (see
+    :class:`~controller_loop.missions.manager.Manager`)."""
     if unit is not None:
         dot_ids = [unit.dot_id] if dot_ids is None else dot_ids
         start_pose = unit.start if start_pose is None else start_pose
@@ -340,6 +346,7 @@ def unit_scenario(
         hal_routine=hal_routine,
         commands=[(float(t), c) for t, c in commands],  # type: ignore[misc]
         heads={str(k): str(v) for k, v in (heads or {}).items()},
+        head_routines={str(k): str(v) for k, v in (head_routines or {}).items()},  # type: ignore[misc]
     )  # fmt: skip
     if not mission.dot_ids and not loop:
         raise LoopError("unit_scenario: give dot_ids (or a unit) and/or loop=True")
@@ -385,6 +392,7 @@ class ExperimentMissionRunner(Manager):
         commands: Sequence[Command | tuple[float, str]] | None = None,
         config: ManagerConfig | Mapping[str, Any] | None = None,
         heads: Mapping[str, str | Path | SensorHeadCalibration] | None = None,
+        head_routines: Mapping[str, str] | None = None,
     ) -> None:
         where = str(loaded.path)
         spec = _experiment_spec(loaded)
@@ -395,6 +403,7 @@ class ExperimentMissionRunner(Manager):
             hal_routine = hal_routine or spec.hal_routine
             commands = list(spec.commands) if commands is None else commands
             heads = dict(spec.heads) if heads is None else heads
+            head_routines = dict(spec.head_routines) if head_routines is None else head_routines
         hal_routine = hal_routine or "paper"
         commands = commands or ()
         if isinstance(config, ManagerConfig):
@@ -473,6 +482,7 @@ class ExperimentMissionRunner(Manager):
             kinematics=kin,
             plans=plans,
             heads=_load_heads(heads or {}, where),
+            head_routines=head_routines,
         )
 
     def report(self) -> dict[str, Any]:

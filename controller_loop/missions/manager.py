@@ -50,7 +50,7 @@ import logging
 import math
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -97,6 +97,11 @@ from waco_tools.scenario.schema import SensorHeadCalibration
 from waco_tools.tasks import TaskPose
 
 log = logging.getLogger(__name__)
+
+#: the HAL routines: the paper's (the task's head roll) and waco's planned one (the searched
+#: roll with the smallest predicted error, :func:`waco_tools.hal.planning.plan_hal`)
+HalRoutineName = Literal["paper", "planned"]
+HAL_ROUTINES: tuple[HalRoutineName, ...] = ("paper", "planned")
 
 F64 = NDArray[np.float64]
 _NS = 1_000_000_000
@@ -207,7 +212,7 @@ class ManagerConfig:
     still_arm_rad_s: float = 0.003
     still_s: float = 0.1
     # ---- HAL routine
-    hal_routine: Literal["paper", "planned"] = "paper"
+    hal_routine: HalRoutineName = "paper"
     standoff_m: float = 0.05  # tool tip in front of the dot during HAL
     dwell_readings: int = 5  # laser readings averaged per pose (20 Hz: 0.25 s)
     settle_min_s: float = 0.05
@@ -364,7 +369,14 @@ def line_trajectory(
 
 
 class _GoalFailedError(Exception):
-    """A dot (or pose goal) cannot be done: the reason goes into its 'failed' report."""
+    """A dot (or pose goal) cannot be done: the reason goes into its 'failed' report.
+
+    Raised while placing (adjust, place) it fails the current head's placement only (a paired
+    experiment goes on with the next head) unless ``whole_dot``."""
+
+    def __init__(self, reason: str, *, whole_dot: bool = False) -> None:
+        super().__init__(reason)
+        self.whole_dot = whole_dot
 
 
 @dataclass
@@ -398,6 +410,13 @@ class Manager:
     the same approach (adjust -> place -> retract, repeated; the order alternates with the
     dot's index so that neither head always goes first). Each placement is reported with its
     head's name. ``calibration`` still plans the HAL poses and decides whether HAL succeeded.
+
+    ``head_routines`` (optional, name -> ``'paper'`` | ``'planned'``): the HAL routine each
+    head's readings come from (default ``config.hal_routine``). Each distinct routine is
+    measured once per dot from the same approach and solved for its heads; a routine whose
+    planned roll is one measured already for this dot reuses those readings (at A the planned
+    routine is the paper's). The routines alternate their order with the dot's index, like
+    the heads.
     """
 
     def __init__(
@@ -412,6 +431,7 @@ class Manager:
         kinematics: ArmKinematics | None = None,
         plans: dict[str, DotPlan] | None = None,
         heads: Sequence[tuple[str, SensorHeadCalibration]] = (),
+        head_routines: Mapping[str, str] | None = None,
     ) -> None:
         self.cfg = cfg = config or ManagerConfig()
         names = [n for n, _ in heads]
@@ -419,8 +439,24 @@ class Manager:
             raise LoopError(
                 f"manager: head calibration names must be unique and non-empty: {names}"
             )
+        routines = dict(head_routines or {})
+        unknown = sorted(set(routines) - set(names))
+        if unknown:
+            raise LoopError(f"manager: head_routines name heads that do not exist: {unknown}")
+        bad = sorted({r for r in routines.values() if r not in HAL_ROUTINES})
+        if bad:
+            raise LoopError(f"manager: HAL routines must be one of {HAL_ROUTINES}, got {bad}")
         self.heads: list[tuple[str, SensorHeadCalibration]] = list(heads) or [("", calibration)]
+        # the HAL routine of each head (index into self.heads), in the order of first use
+        self.head_routine = [routines.get(n, cfg.hal_routine) for n, _ in self.heads]
+        self.routines = list(dict.fromkeys(self.head_routine))
         self._head = 0  # index into the current dot's head order
+        # this dot's HAL measurements, (routine names, flange poses [base]) in measuring order,
+        # and the one being measured; whether the dot has failed as a whole
+        self._groups: list[tuple[list[str], tuple[F64, ...]]] | None = None
+        self._group = 0
+        self._dot_over = False
+        self._first_result = 0  # self.results[i:] are the current goal's
         self.rate_hz = cfg.rate_hz
         self.site = site
         self.calibration = calibration
@@ -512,7 +548,7 @@ class Manager:
         try:
             return self._step(state)
         except _GoalFailedError as err:
-            return self._fail_goal(str(err), state)
+            return self._fail_goal(str(err), state, whole_dot=err.whole_dot)
         except PlanningError as err:
             return self._fail_goal(f"{self.phase.value}: {err}", state)
 
@@ -524,7 +560,7 @@ class Manager:
             return self._startup(state)
         goal = self.goals[self._k]
         if isinstance(goal, DotGoal) and (t - self._goal_t0_ns) > self._dot_timeout_ns():
-            raise _GoalFailedError(f"timeout in {phase.value}")
+            raise _GoalFailedError(f"timeout in {phase.value}", whole_dot=True)
         if phase is Phase.BACKOFF:
             return self._backoff(state)
         if phase is Phase.NAVIGATE:
@@ -577,6 +613,8 @@ class Manager:
         self._phase_s = {}
         self._reported = False
         self._hal_done = None
+        self._groups, self._group, self._dot_over = None, 0, False
+        self._first_result = len(self.results)
         self.mpc.reset()
         goal = self.goals[self._k]
         what = goal.task.dot_id if isinstance(goal, DotGoal) else goal.label or "pose"
@@ -592,6 +630,9 @@ class Manager:
     def _dot_timeout_ns(self) -> int:
         c = self.cfg
         budget = 120.0 + c.approach_timeout_s + c.hal_timeout_s + 3 * c.arm_motion_timeout_s
+        # a paired experiment: each further routine and head's placement
+        budget += (len(self.routines) - 1) * c.hal_timeout_s
+        budget += (len(self.heads) - 1) * 2 * c.arm_motion_timeout_s
         return round(budget * _NS)
 
     def _plan(self) -> DotPlan:
@@ -675,7 +716,10 @@ class Manager:
             self._report_failure(reason)
         for g in self.goals[self._k + 1 :]:
             if isinstance(g, DotGoal):
-                self._report(g, "failed", reason, np.asarray(g.task.T_map_tool), None)
+                for head, _ in self.heads:
+                    self._report(
+                        g, "failed", reason, np.asarray(g.task.T_map_tool), None, head=head
+                    )
         self._k = len(self.goals)
         self._goto(Phase.ABORTED, reason)
         self.finished_ns = self._t_ns
@@ -706,21 +750,34 @@ class Manager:
         }
         self._events.append(MissionEvent(self._t_ns, "dot_placed", data))
 
-    def _report_failure(self, reason: str) -> None:
+    def _report_failure(self, reason: str, *, whole_dot: bool = True) -> None:
+        """Report the current goal failed: with ``whole_dot``, every head (of a paired
+        experiment) that has no report for this dot yet, else only the current head."""
         goal = self.goals[self._k]
-        if self._reported:
-            return
-        if isinstance(goal, DotGoal):
-            log.warning("dot %s failed: %s", goal.task.dot_id, reason)
-            head = self._head_result()[0]
-            self._report(goal, "failed", reason, np.asarray(goal.task.T_map_tool), None, head=head)
-        else:
+        if not isinstance(goal, DotGoal):
             log.warning("pose goal %s failed: %s", goal.label, reason)
+            return
+        if whole_dot:
+            done = {r.head for r in self.results[self._first_result :]}
+            heads = [n for n, _ in self.heads if n not in done]
+            self._dot_over = True
+            if not heads:
+                return
+        elif self._reported:
+            return
+        else:
+            heads = [self._head_result()[0]]
+        log.warning("dot %s failed: %s", goal.task.dot_id, reason)
+        for head in heads:
+            self._report(goal, "failed", reason, np.asarray(goal.task.T_map_tool), None, head=head)
 
-    def _fail_goal(self, reason: str, state: RobotState) -> References:
-        """Report the current goal failed and go on (retracting first if at the wall)."""
+    def _fail_goal(self, reason: str, state: RobotState, *, whole_dot: bool = False) -> References:
+        """Report the current goal failed and go on (retracting first if at the wall); a
+        placing failure (adjust, place) fails only the current head's placement."""
         phase = self.phase
-        self._report_failure(reason)
+        self._report_failure(
+            reason, whole_dot=whole_dot or phase not in (Phase.ADJUST, Phase.PLACE)
+        )
         if phase in (Phase.HAL, Phase.ADJUST, Phase.PLACE):
             self._goto(Phase.RETRACT, f"{self._goal_name()} failed: {reason}")
             return References(arm_mode=ArmRefMode.HOLD)
@@ -1009,14 +1066,18 @@ class Manager:
                     raise _GoalFailedError("hal: the robot does not stand still")
                 return self._hold(state)
             T_init = self._belief(state)
-            t0 = time.perf_counter()
-            try:
-                routine = self._plan_hal(plan, T_init)
-            except HalError as err:
-                raise _GoalFailedError(f"hal: {err}") from err
-            finally:
-                self.timings["hal_plan_s"].append(time.perf_counter() - t0)
-            self._routine = _HalRoutine(T_init, routine, self._t_ns)
+            if self._groups is None:  # the dot's first routine: plan them all
+                t0 = time.perf_counter()
+                try:
+                    self._groups = self._plan_hal(plan, T_init)
+                except HalError as err:
+                    raise _GoalFailedError(f"hal: {err}") from err
+                finally:
+                    self.timings["hal_plan_s"].append(time.perf_counter() - t0)
+            names, T_base_ee = self._groups[self._group]
+            self._routine = _HalRoutine(
+                T_init, [T_init @ T for T in T_base_ee], self._t_ns, routines=names
+            )
             log.debug("HAL %s: standing still after %.2f s", plan.task.dot_id,
                       (self._t_ns - self._phase_t0_ns) / _NS)  # fmt: skip
         hal = self._routine
@@ -1066,18 +1127,30 @@ class Manager:
             hal.step = "move"
         return self._hold(state)
 
-    def _plan_hal(self, plan: DotPlan, T_init: F64) -> list[F64]:
-        """The routine's flange poses [map] for the base believed at ``T_init``."""
+    def _plan_hal(self, plan: DotPlan, T_init: F64) -> list[tuple[list[str], tuple[F64, ...]]]:
+        """The dot's HAL measurements for the base believed at ``T_init``: (the routines it
+        serves, its flange poses [base]) each, in measuring order. Routines that plan the same
+        head roll share one measurement (the planned routine may choose the paper's roll)."""
         roll = _head_roll_deg(plan.task)
-        rolls = (roll,) if self.cfg.hal_routine == "paper" else None
         hcfg = HalPlanConfig(standoff_m=self.cfg.standoff_m)
-        if rolls is not None:
-            hcfg = hcfg.model_copy(update={"rolls_deg": rolls})
+        if "planned" not in self.routines:  # the paper's roll only
+            hcfg = hcfg.model_copy(update={"rolls_deg": (roll,)})
         hp = plan_hal(
             plan.task, self.calibration, self.site.caster, hcfg, T_map_base=T_init,
             head_roll_deg=roll, kinematics=self.kin,
         )  # fmt: skip
-        return [T_init @ T for T in hp.chosen.T_base_ee]
+        groups: list[tuple[list[str], float, tuple[F64, ...]]] = []
+        for name in self.routines:
+            option = hp.chosen if name == "planned" else hp.hand_designed
+            if not option.feasible:  # the paper's roll, when the search chose another one
+                raise HalError(f"task {plan.task.dot_id}: the paper's routine: {option.reason}")
+            same = [g for g in groups if g[1] == option.roll_deg]
+            if same:
+                same[0][0].append(name)
+            else:
+                groups.append(([name], option.roll_deg, option.T_base_ee))
+        order = groups if plan.task.index % 2 == 0 else groups[::-1]
+        return [(names, T_base_ee) for names, _, T_base_ee in order]
 
     def _solve_hal(self, state: RobotState, plan: DotPlan) -> References:
         hal = self._routine
@@ -1134,7 +1207,9 @@ class Manager:
         if len(self.heads) == 1:
             return [(self.heads[0][0], np.asarray(primary.T_map_base, dtype=float), hal.result)]
         out = []
-        for name, cal in self.heads:
+        for i, (name, cal) in enumerate(self.heads):
+            if self.head_routine[i] not in hal.routines:
+                continue  # solved from another routine's readings
             if cal == self.calibration:  # the robot's own calibration: solved already
                 summary = dict(hal.result, head=name)
                 self._events.append(MissionEvent(self._t_ns, "hal", summary))
@@ -1254,11 +1329,19 @@ class Manager:
         refs = self._move.refs(self._t_ns)
         if self._move.done(self._t_ns):
             self._at_wall = True
-            if hal is not None and self._reported and self._head + 1 < len(hal.heads):
-                self._head += 1  # the same dot again with the next head's correction
-                self._reported = False
-                self._goto(Phase.ADJUST, f"{plan.task.dot_id}: head {hal.heads[self._head][0]}")
-                return refs
+            if hal is not None and self._reported and not self._dot_over:
+                if self._head + 1 < len(hal.heads):
+                    self._head += 1  # the same dot again with the next head's correction
+                    self._reported = False
+                    head = hal.heads[self._head][0]
+                    self._goto(Phase.ADJUST, f"{plan.task.dot_id}: head {head}")
+                    return refs
+                if self._groups is not None and self._group + 1 < len(self._groups):
+                    self._group += 1  # the next HAL routine, from the same stance
+                    self._reported = False
+                    names = "+".join(self._groups[self._group][0])
+                    self._goto(Phase.HAL, f"{plan.task.dot_id}: HAL routine {names}")
+                    return refs
             self._next_goal(state, f"{plan.task.dot_id} retracted")
         return refs
 
@@ -1281,6 +1364,7 @@ class _HalRoutine:
     T_init: F64
     T_map_ee: list[F64]
     t0_ns: int
+    routines: list[str] = field(default_factory=list)  # the HAL routines it serves
     pose: int = 0
     step: str = "move"  # move -> settle -> dwell per pose
     step_t0_ns: int = 0

@@ -1,6 +1,9 @@
-"""The demo's measurement floor: what a perfect robot would score given the total station."""
+"""The demo: its measurement floor (what a perfect robot would score given the total station)
+and the units it plans."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,3 +29,26 @@ def test_the_floor_is_what_a_perfect_robot_scores_through_the_total_station() ->
     (loc,) = evaluate_placements(placements).locations
     assert loc.abs_inplane.mean * 1e3 == pytest.approx(floor["abs"], rel=0.03)
     assert loc.rel_inplane.mean * 1e3 == pytest.approx(floor["rel"], rel=0.03)
+
+
+def test_the_units_place_one_dot_per_head_through_its_routine(tmp_path: Path) -> None:
+    """The default ('both'): the uncalibrated head's dots through the paper's routine, the
+    calibrated head's through the planned one; 'paper' puts both on the paper's; 'all' adds
+    the calibrated head through the paper's routine. The starts do not depend on it."""
+    from waco_tools.demo import PAPER_HEAD, demo_heads, plan_units
+
+    heads = {"uncalibrated": tmp_path / "u.yaml", "calibrated": tmp_path / "c.yaml"}
+    files = {k: str(v) for k, v in heads.items()}
+    both = plan_units("quick", heads, 7)
+    paper = plan_units("quick", heads, 7, "paper")
+    every = plan_units("quick", heads, 7, "all")
+    assert [u.name for u in both] == ["A.4", "B.4", "C.4"]
+    for b, p, a in zip(both, paper, every, strict=True):
+        assert b.start_pose == p.start_pose == a.start_pose
+        assert dict(b.heads) == dict(p.heads) == files
+        assert dict(b.head_routines) == {"uncalibrated": "paper", "calibrated": "planned"}
+        assert dict(p.head_routines) == {"uncalibrated": "paper", "calibrated": "paper"}
+        assert dict(a.heads) == {**files, PAPER_HEAD: files["calibrated"]}
+        assert dict(a.head_routines)[PAPER_HEAD] == "paper"
+    assert demo_heads("both") == demo_heads("planned") == ("uncalibrated", "calibrated")
+    assert demo_heads("all") == ("uncalibrated", "calibrated", PAPER_HEAD)

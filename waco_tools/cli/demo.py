@@ -63,11 +63,13 @@ def _table(title: str, summary: dict[str, Any]) -> list[str]:
 )
 @click.option(
     "--hal-routine",
-    type=click.Choice(["paper", "planned"]),
-    default="paper",
+    type=click.Choice(["both", "paper", "planned", "all"]),
+    default="both",
     show_default=True,
-    help="The experiments' HAL routine: the paper's (the task's head roll) or waco's planned "
-    "one (the head roll with the smallest predicted error).",
+    help="The experiments' HAL routines: 'both' measures the paper's (the task's head roll) "
+    "for the uncalibrated head and waco's planned one (the head roll with the smallest "
+    "predicted error) for the calibrated head, from each approach; 'paper' or 'planned' put "
+    "both heads on one routine; 'all' adds the calibrated head through the paper's routine.",
 )
 @click.option("--workers", type=int, default=2, show_default=True, help="Simulation processes.")
 @click.option("--seed", type=int, default=2019, show_default=True)
@@ -89,7 +91,14 @@ def demo(
 ) -> None:
     """Reproduce the paper's experiment: Table I with the uncalibrated and the calibrated head."""
     from waco_tools.cli.common import write_json_atomic
-    from waco_tools.demo import HalRoutine, Mode, run_demo
+    from waco_tools.demo import (
+        HAL_ROUTINE_CHOICES,
+        PAPER_HEAD,
+        HalRoutine,
+        Mode,
+        demo_heads,
+        run_demo,
+    )
     from waco_tools.errors import WacoError
 
     if quick and full:
@@ -97,15 +106,20 @@ def demo(
     if workers < 1:
         raise WacoError(f"--workers must be >= 1, got {workers}")
     mode: Mode = "quick" if quick else "full" if full else "default"
-    routine: HalRoutine = "planned" if hal_routine == "planned" else "paper"
+    routine: HalRoutine = next(r for r in HAL_ROUTINE_CHOICES if r == hal_routine)
     result = run_demo(out_dir, mode, workers=workers, seed=seed, hal_routine=routine,
                       progress=lambda msg: click.echo(f"demo: {msg}", err=True))  # fmt: skip
-    if routine == "planned":
-        click.echo("HAL routine: waco's planned one (not the paper's)")
-    lines = _table(
-        "Uncalibrated sensor head (the injected extrinsic error)", result["uncalibrated"]
-    )
-    lines += ["", *_table("After the calibration workflow", result["calibrated"])]
+    which = {"paper": "the paper's HAL routine", "planned": "waco's planned HAL routine"}
+    titles = {
+        "uncalibrated": "Uncalibrated sensor head (the injected extrinsic error)",
+        "calibrated": "After the calibration workflow",
+        PAPER_HEAD: "After the calibration workflow",
+    }
+    lines: list[str] = []
+    for head in demo_heads(routine):
+        via = which[result["head_routines"][head]]
+        lines += ["", *_table(f"{titles[head]}, {via}", result[head])]
+    lines = lines[1:]
     floor = result.get("total_station_floor_mm")
     if floor is not None:
         lines += [
@@ -123,7 +137,7 @@ def demo(
             f"{loop['replans']} replans around the dropped obstacle",
         ]
     click.echo("\n".join(lines))
-    reports = f"{out_dir}/uncalibrated/report and {out_dir}/calibrated/report"
+    reports = ", ".join(f"{out_dir}/{h}/report" for h in demo_heads(routine))
     click.echo(f"\n{out_dir}: reports in {reports} ({result['wall_s']:.0f} s)")
     if json_path is not None:
         write_json_atomic(json_path, result)

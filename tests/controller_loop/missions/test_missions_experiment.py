@@ -550,3 +550,109 @@ def test_head_names_must_be_unique_and_named(quick: LoadedScenario) -> None:
     loaded = unit_scenario(quick, dot_ids=["T1.0"], start_pose=QUICK_START)
     with pytest.raises(LoopError, match="head calibration names"):
         make_mission(loaded, heads={"": quick.calibration})
+
+
+def _roll_forcing_plan_hal(monkeypatch: pytest.MonkeyPatch, other_roll: bool) -> list[Any]:
+    """Wrap the manager's ``plan_hal``: the planned routine's choice becomes the best feasible
+    roll other than the task's (``other_roll``) or the task's own; returns the plans made."""
+    from controller_loop.missions import manager
+
+    real = manager.plan_hal
+    plans: list[Any] = []
+
+    def forcing(*args: Any, **kwargs: Any) -> Any:
+        hp = real(*args, **kwargs)
+        if other_roll:
+            others = [
+                o for o in hp.options if o.feasible and o.roll_deg != hp.hand_designed.roll_deg
+            ]
+            chosen = min(others, key=lambda o: o.expected_error_m)
+        else:
+            chosen = hp.hand_designed
+        hp = dataclasses.replace(hp, chosen=chosen)
+        plans.append(hp)
+        return hp
+
+    monkeypatch.setattr(manager, "plan_hal", forcing)
+    return plans
+
+
+@pytest.mark.parametrize("other_roll", [True, False])
+def test_paired_routines_measure_each_distinct_routine_once(
+    other_roll: bool, quick: LoadedScenario, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Three heads, two routines: 'a' and 'b' through the paper's routine, 'c' through the
+    planned one. The routines are planned once per dot (one search). When the planned roll
+    differs from the task's, the robot measures a second routine from the same stance after
+    the paper's two placements (two episodes, the second one's poses at the other roll);
+    when it is the same roll, the paper's readings serve all three heads (one episode). Every
+    dot lands within 2 mm (the true head: the error HAL removes is the localization bias)."""
+    plans = _roll_forcing_plan_hal(monkeypatch, other_roll)
+    true = quick.true_calibration
+    robot = IdealRobot(quick, QUICK_START, bias_m=(0.012, -0.008))
+    mission = make_mission(
+        unit_scenario(quick, dot_ids=["T1.0"], start_pose=QUICK_START),
+        heads={"a": true, "b": true, "c": true},
+        head_routines={"a": "paper", "b": "paper", "c": "planned"},
+    )
+    assert isinstance(mission, ExperimentMissionRunner)
+    placed: list[tuple[str, F64]] = []
+
+    def on_update(m: ExperimentMissionRunner, t_ns: int) -> None:
+        for r in m.results[len(placed) :]:
+            _, point = robot.contact()
+            assert point is not None
+            placed.append((r.head, point))
+
+    run = run_mission(mission, robot, max_s=150.0, on_update=on_update)
+    assert len(plans) == 1  # the dot's routines are planned once, together
+    assert len(plans[0].options) > 10  # the planned routine's search over the head rolls
+    reports = run.of("dot_placed")
+    assert [r.data["head"] for r in reports] == ["a", "b", "c"]
+    assert all(r.data["status"] == "placed" for r in reports)
+    episodes = run.of("hal_episode")
+    states = run.states()
+    hal_phases = [s for s in states if s == "hal"]
+    if other_roll:
+        assert len(episodes) == 2 and len(hal_phases) == 2
+        # the second routine starts after the paper's two placements
+        second = episodes[1].data["windows_ns"][0][0]
+        stamps = [e.stamp_ns for e in reports]
+        assert stamps[1] < second < stamps[2]
+        # it measures at the other roll: the head is rolled between the routines
+        assert plans[0].chosen.roll_deg != plans[0].hand_designed.roll_deg
+    else:
+        assert len(episodes) == 1 and len(hal_phases) == 1
+    commanded = next(t for t in task_poses(quick) if t.dot_id == "T1.0").position_m
+    for head, point in placed:
+        assert np.linalg.norm(point - commanded) < 0.002, (head, point - commanded)
+    # one HAL summary per head, each solved from its own routine's readings
+    assert sorted(e.data["head"] for e in run.of("hal") if e.data.get("head")) == ["a", "b", "c"]
+
+
+def test_a_hal_failure_fails_every_head_of_the_dot(quick: LoadedScenario) -> None:
+    """No laser returns: HAL fails for the dot, so every head of the paired experiment is
+    reported failed with the reason (not only the first), and the mission ends normally."""
+    robot = IdealRobot(quick, QUICK_START, lasers_ok=lambda t: False)
+    true = quick.true_calibration
+    mission = make_mission(
+        unit_scenario(quick, dot_ids=["T1.0"], start_pose=QUICK_START),
+        heads={"a": true, "b": true, "c": true},
+        head_routines={"c": "planned"},
+    )
+    assert isinstance(mission, ExperimentMissionRunner)
+    run = run_mission(mission, robot, max_s=150.0)
+    reports = run.of("dot_placed")
+    assert [r.data["head"] for r in reports] == ["a", "b", "c"]
+    assert all(r.data["status"] == "failed" for r in reports)
+    assert all(r.data["reason"].startswith("hal") for r in reports)
+    assert run.states()[-1] == "done"
+
+
+def test_head_routines_must_name_heads_and_routines(quick: LoadedScenario) -> None:
+    loaded = unit_scenario(quick, dot_ids=["T1.0"], start_pose=QUICK_START)
+    cal = quick.calibration
+    with pytest.raises(LoopError, match="do not exist: \\['x'\\]"):
+        make_mission(loaded, heads={"a": cal}, head_routines={"x": "planned"})
+    with pytest.raises(LoopError, match="HAL routines must be one of"):
+        make_mission(loaded, heads={"a": cal}, head_routines={"a": "best"})
