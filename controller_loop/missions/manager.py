@@ -25,7 +25,9 @@ Per dot (:class:`DotGoal`)::
   searched roll with ``hal_routine='planned'``); the arm (position mode, pose interpolation +
   IK + ruckig) visits each pose, waits until still and dwells for ``dwell_readings`` laser
   readings; one ``'hal_episode'`` event lists the windows; HAL is solved live
-  (:func:`~waco_tools.hal.solver.solve_hal`, translation only, Cauchy).
+  (:func:`~waco_tools.hal.solver.solve_hal`, translation only, Cauchy). A paired experiment
+  (``heads``, ``head_routines``) may measure both routines from the same stance, each once
+  (see :class:`Manager`), placing its heads' dots in between.
 - **adjust**: pose interpolation to the pre-contact pose ``pre_contact_m`` in front of the
   dot, computed with the HAL-corrected base pose.
 - **place**: along the tool axis at ``place_speed_m_s`` until the spring marker reports
