@@ -184,6 +184,21 @@ def run_mission(
     return Run(robot, mission, events, placed, poses)
 
 
+def run_paired(
+    mission: ExperimentMissionRunner, robot: IdealRobot, *, max_s: float = 120.0
+) -> tuple[Run, list[tuple[str, F64]]]:
+    """:func:`run_mission`, plus (head, where the tip touched the wall) per reported dot."""
+    placed: list[tuple[str, F64]] = []
+
+    def on_update(m: ExperimentMissionRunner, t_ns: int) -> None:
+        for r in m.results[len(placed) :]:
+            _, point = robot.contact()
+            assert point is not None
+            placed.append((r.head, point))
+
+    return run_mission(mission, robot, max_s=max_s, on_update=on_update), placed
+
+
 @pytest.fixture(scope="module")
 def quick(quick_scenario_path: Path) -> LoadedScenario:
     return load_scenario(quick_scenario_path)
@@ -521,15 +536,7 @@ def test_paired_heads_place_one_dot_per_head_from_one_approach(quick: LoadedScen
         heads={"true": true, "wrong": wrong},
     )
     assert isinstance(mission, ExperimentMissionRunner)
-    placed: list[tuple[str, F64]] = []
-
-    def on_update(m: ExperimentMissionRunner, t_ns: int) -> None:
-        for r in m.results[len(placed) :]:
-            _, point = robot.contact()
-            assert point is not None
-            placed.append((r.head, point))
-
-    run = run_mission(mission, robot, on_update=on_update)
+    run, placed = run_paired(mission, robot)
     reports = run.of("dot_placed")
     assert [r.data["head"] for r in reports] == ["true", "wrong"]  # even index: given order
     assert all(r.data["status"] == "placed" for r in reports)
@@ -596,15 +603,7 @@ def test_paired_routines_measure_each_distinct_routine_once(
         head_routines={"a": "paper", "b": "paper", "c": "planned"},
     )
     assert isinstance(mission, ExperimentMissionRunner)
-    placed: list[tuple[str, F64]] = []
-
-    def on_update(m: ExperimentMissionRunner, t_ns: int) -> None:
-        for r in m.results[len(placed) :]:
-            _, point = robot.contact()
-            assert point is not None
-            placed.append((r.head, point))
-
-    run = run_mission(mission, robot, max_s=150.0, on_update=on_update)
+    run, placed = run_paired(mission, robot, max_s=150.0)
     assert len(plans) == 1  # the dot's routines are planned once, together
     assert len(plans[0].options) > 10  # the planned routine's search over the head rolls
     reports = run.of("dot_placed")
