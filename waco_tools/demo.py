@@ -57,7 +57,6 @@ CALIBRATION_STANCE = (1.0, 1.5, -150.0)
 CALIBRATION_POSES = {"quick": 16, "default": 16, "full": 40}
 LOOPS = {"quick": 0, "default": 1, "full": 3}  # A -> B -> C cycles
 NOMINAL_CALIBRATION = ROOT / "calibration" / "nominal.yaml"
-HEADS = ("uncalibrated", "calibrated")
 PAPER_HEAD = "calibrated_paper"  # with 'all': the calibrated head through the paper's routine
 #: the placements of each dot per ``hal_routine``: (head name, its calibration, HAL routine).
 #: ``both`` (the default) is the paper's experiment for the uncalibrated head (its routine)
