@@ -340,10 +340,10 @@ def replay_loop(
 
 
 def evaluate_head(
-    head: str, runs: list[Any], out_dir: Path, trajectory: Any | None
+    head: str, runs: list[Any], out_dir: Path, trajectory: Any | None, routine: str = ""
 ) -> dict[str, Any]:
     """Score every placement of ``head`` in the experiments' runs (``RunData`` of that head:
-    Table I, figures, report)."""
+    Table I, figures, report; ``routine`` names its HAL routine in the report's title)."""
     from waco_tools.evaluation.placement import evaluate_placements
     from waco_tools.evaluation.report import build_report, summary_dict, write_report
 
@@ -352,7 +352,8 @@ def evaluate_head(
     ev = evaluate_placements(placements) if placements else None
     report_dir = out_dir / head / "report"
     if ev is not None or trajectory is not None:
-        report = build_report(ev, trajectory, title=f"waco demo: {head} sensor head")
+        title = f"waco demo: {head} sensor head" + (f", {routine} HAL routine" if routine else "")
+        report = build_report(ev, trajectory, title=title)
         write_report(report, report_dir)
     summary = dict(summary_dict(ev, trajectory))
     summary["failed_dots"] = [{"log": a, "dot": d, "reason": w} for a, d, w in failed]
@@ -438,14 +439,15 @@ def run_demo(
     if loop_sim is not None:
         out["loop"] = replay
     heads_placed = demo_heads(hal_routine)
+    routines = head_routines(hal_routine)
     for head in heads_placed:
         say(f"evaluating the {head} head ...")
         runs = [sim["runs"]["total_station"][head] for sim in sims]
-        out[head] = evaluate_head(head, runs, out_dir, trajectory)
+        out[head] = evaluate_head(head, runs, out_dir, trajectory, routines[head])
         exact = [sim["runs"]["simulator"][head] for sim in sims]
         out[head]["locations_true"] = true_locations(exact)
     out["total_station_floor_mm"] = total_station_floor_mm()
-    out["head_routines"] = head_routines(hal_routine)
+    out["head_routines"] = routines
     out["locations"] = out["calibrated"]["locations"]
     out["locations_true"] = out["calibrated"]["locations_true"]
     out["ape_rmse_m"] = out["calibrated"]["ape_rmse_m"]

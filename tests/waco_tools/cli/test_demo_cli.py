@@ -38,8 +38,9 @@ def test_quick_demo_runs_and_prints_table_i_twice(demo_run: dict[str, Any]) -> N
     assert summary["ape_rmse_m"] is not None and summary["ape_rmse_m"] < 0.01
     assert summary["head_routines"] == {"uncalibrated": "paper", "calibrated": "planned"}
     assert summary["locations"] == summary["calibrated"]["locations"]
-    for head in ("uncalibrated", "calibrated"):
-        assert (Path(summary[head]["report"]) / "report.md").exists()
+    for head, routine in summary["head_routines"].items():
+        report = (Path(summary[head]["report"]) / "report.md").read_text()
+        assert f"{head} sensor head, {routine} HAL routine" in report.splitlines()[0]
     # the same dots against the simulator's exact tips: one dot each, and (the total station's
     # noise is 0.75 mm per axis) never identical to the measured errors
     exact = summary["locations_true"]
