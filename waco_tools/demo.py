@@ -45,7 +45,6 @@ PAPER_SITE_MODEL = ROOT / "datasets" / "models" / "paper_site_as_planned.obj"
 
 #: the experiments' HAL routines (see :data:`HEAD_ROUTINES`)
 HalRoutine = Literal["both", "paper", "planned", "all"]
-HAL_ROUTINE_CHOICES: tuple[HalRoutine, ...] = ("both", "paper", "planned", "all")
 Mode = Literal["quick", "default", "full"]
 
 # where the robot stands for the calibration routine: facing the south-west corner of the hall,

@@ -414,11 +414,11 @@ class Manager:
     head's name. ``calibration`` still plans the HAL poses and decides whether HAL succeeded.
 
     ``head_routines`` (optional, name -> ``'paper'`` | ``'planned'``): the HAL routine each
-    head's readings come from (default ``config.hal_routine``). Each distinct routine is
-    measured once per dot from the same approach and solved for its heads; a routine whose
-    planned roll is one measured already for this dot reuses those readings (at A the planned
-    routine is the paper's). The routines alternate their order with the dot's index, like
-    the heads.
+    head's readings come from (default ``config.hal_routine``). The dot's routines are planned
+    together; each distinct head roll is measured once from the same approach and solved for
+    the heads of the routines that chose it (on the paper site the planned routine keeps the
+    paper's roll at A). The measurements alternate their order with the dot's index, like the
+    heads.
     """
 
     def __init__(

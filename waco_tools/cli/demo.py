@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import click
 
@@ -91,14 +91,7 @@ def demo(
 ) -> None:
     """Reproduce the paper's experiment: Table I with the uncalibrated and the calibrated head."""
     from waco_tools.cli.common import write_json_atomic
-    from waco_tools.demo import (
-        HAL_ROUTINE_CHOICES,
-        PAPER_HEAD,
-        HalRoutine,
-        Mode,
-        demo_heads,
-        run_demo,
-    )
+    from waco_tools.demo import PAPER_HEAD, HalRoutine, Mode, demo_heads, run_demo
     from waco_tools.errors import WacoError
 
     if quick and full:
@@ -106,7 +99,7 @@ def demo(
     if workers < 1:
         raise WacoError(f"--workers must be >= 1, got {workers}")
     mode: Mode = "quick" if quick else "full" if full else "default"
-    routine: HalRoutine = next(r for r in HAL_ROUTINE_CHOICES if r == hal_routine)
+    routine = cast(HalRoutine, hal_routine)  # one of click's choices
     result = run_demo(out_dir, mode, workers=workers, seed=seed, hal_routine=routine,
                       progress=lambda msg: click.echo(f"demo: {msg}", err=True))  # fmt: skip
     which = {"paper": "the paper's HAL routine", "planned": "waco's planned HAL routine"}
@@ -118,8 +111,9 @@ def demo(
     lines: list[str] = []
     for head in demo_heads(routine):
         via = which[result["head_routines"][head]]
-        lines += ["", *_table(f"{titles[head]}, {via}", result[head])]
-    lines = lines[1:]
+        if lines:
+            lines.append("")
+        lines += _table(f"{titles[head]}, {via}", result[head])
     floor = result.get("total_station_floor_mm")
     if floor is not None:
         lines += [
