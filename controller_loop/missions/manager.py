@@ -29,13 +29,16 @@ Per dot (:class:`DotGoal`)::
   (``heads``, ``head_routines``) may measure both routines from the same stance, each once
   (see :class:`Manager`), placing its heads' dots in between.
 - **adjust**: pose interpolation to the pre-contact pose ``pre_contact_m`` in front of the
-  dot, computed with the HAL-corrected base pose.
+  dot, computed with the HAL-corrected base pose, at the head roll the routine measured at
+  (the marker lies on the roll axis: the dot does not depend on the roll, and turning the
+  wrist back to the task's roll would cost about 2 s; the task's roll when the rolled pose is
+  out of reach).
 - **place**: along the tool axis at ``place_speed_m_s`` until the spring marker reports
   contact (at most ``press_m`` past the dot); hold ``contact_hold_s``; emit ``'dot_placed'``
   with the tool pose the robot believes (the simulation measures the tip with the total
   station).
-- **retract**: back to the standoff pose; before the next goal the base backs off
-  ``backoff_m``.
+- **retract**: back to the standoff pose (at the placing roll); before the next goal the base
+  backs off ``backoff_m``.
 
 A :class:`PoseGoal` is only navigate (the robot "leaves" to a new start). Every transition is
 a ``'state'`` event ``{from, to, reason}``; ``pause()`` / ``resume()`` / ``abort()`` (or
@@ -226,10 +229,13 @@ class ManagerConfig:
     press_m: float = 0.01  # the place move ends this far past the dot (no contact: failed)
     place_speed_m_s: float = 0.025  # mean speed of the place move
     contact_hold_s: float = 0.1
-    # ---- arm motions (stationary base): URDF velocity limits x scale, accel, jerk
+    # ---- arm motions (stationary base): URDF velocity limits x scale, accel, jerk. Measured
+    # on the paper site's B.4 and C.4 experiments (2026-12-14): 6 rad/s^2 and 100 rad/s^3
+    # instead of 4 and 40 moved the head between HAL poses in ~0.35 s instead of ~0.5 s (the
+    # two routines' HAL phases 9.8 and 11.6 s instead of 11.2 and 13.0), dots as accurate
     arm_velocity_scale: float = 0.9
-    arm_acceleration_rad_s2: float = 4.0
-    arm_jerk_rad_s3: float = 40.0
+    arm_acceleration_rad_s2: float = 6.0
+    arm_jerk_rad_s3: float = 100.0
     # ---- leaving
     backoff_m: float = 0.5
     backoff_speed_m_s: float = 0.3
@@ -453,9 +459,9 @@ class Manager:
         self.head_routine = [routines.get(n, cfg.hal_routine) for n, _ in self.heads]
         self.routines = list(dict.fromkeys(self.head_routine))
         self._head = 0  # index into the current dot's head order
-        # this dot's HAL measurements, (routine names, flange poses [base]) in measuring order,
-        # and the one being measured; whether the dot has failed as a whole
-        self._groups: list[tuple[list[str], tuple[F64, ...]]] | None = None
+        # this dot's HAL measurements, (routine names, head roll [deg], flange poses [base]) in
+        # measuring order, and the one being measured; whether the dot has failed as a whole
+        self._groups: list[tuple[list[str], float, tuple[F64, ...]]] | None = None
         self._group = 0
         self._dot_over = False
         self._first_result = 0  # self.results[i:] are the current goal's
@@ -1076,10 +1082,11 @@ class Manager:
                     raise _GoalFailedError(f"hal: {err}") from err
                 finally:
                     self.timings["hal_plan_s"].append(time.perf_counter() - t0)
-            names, T_base_ee = self._groups[self._group]
+            names, roll_deg, T_base_ee = self._groups[self._group]
             self._routine = _HalRoutine(
-                T_init, [T_init @ T for T in T_base_ee], self._t_ns, routines=names
-            )
+                T_init, [T_init @ T for T in T_base_ee], self._t_ns, routines=names,
+                roll_offset_rad=math.radians(roll_deg - _head_roll_deg(plan.task)),
+            )  # fmt: skip
             log.debug("HAL %s: standing still after %.2f s", plan.task.dot_id,
                       (self._t_ns - self._phase_t0_ns) / _NS)  # fmt: skip
         hal = self._routine
@@ -1129,10 +1136,13 @@ class Manager:
             hal.step = "move"
         return self._hold(state)
 
-    def _plan_hal(self, plan: DotPlan, T_init: F64) -> list[tuple[list[str], tuple[F64, ...]]]:
+    def _plan_hal(
+        self, plan: DotPlan, T_init: F64
+    ) -> list[tuple[list[str], float, tuple[F64, ...]]]:
         """The dot's HAL measurements for the base believed at ``T_init``: (the routines it
-        serves, its flange poses [base]) each, in measuring order. Routines that plan the same
-        head roll share one measurement (the planned routine may choose the paper's roll)."""
+        serves, its head roll [deg], its flange poses [base]) each, in measuring order.
+        Routines that plan the same head roll share one measurement (the planned routine may
+        choose the paper's roll)."""
         roll = _head_roll_deg(plan.task)
         hcfg = HalPlanConfig(standoff_m=self.cfg.standoff_m)
         if "planned" not in self.routines:  # the paper's roll only
@@ -1151,8 +1161,7 @@ class Manager:
                 same[0][0].append(name)
             else:
                 groups.append(([name], option.roll_deg, option.T_base_ee))
-        order = groups if plan.task.index % 2 == 0 else groups[::-1]
-        return [(names, T_base_ee) for names, _, T_base_ee in order]
+        return groups if plan.task.index % 2 == 0 else groups[::-1]
 
     def _solve_hal(self, state: RobotState, plan: DotPlan) -> References:
         hal = self._routine
@@ -1249,11 +1258,30 @@ class Manager:
             return name, summary
         return "", hal.result
 
+    def _rolled(self, T_map_tool: F64) -> F64:
+        """A tool pose of the dot turned about the tool axis to the placing roll."""
+        hal = self._hal_done
+        if hal is None or hal.roll_offset_rad == 0.0:
+            return T_map_tool
+        c, s = math.cos(hal.roll_offset_rad), math.sin(hal.roll_offset_rad)
+        Rz = np.eye(4)
+        Rz[:2, :2] = [[c, -s], [s, c]]
+        return T_map_tool @ Rz
+
     def _adjust(self, state: RobotState) -> References:
         plan = self._plan()
         if self._move is None:
-            T_base = self._T_base_corrected()
-            self._move = self._arm_motion(state, inv_T(T_base) @ plan.T_map_pre)
+            T_base_map = inv_T(self._T_base_corrected())
+            hal = self._hal_done
+            try:
+                self._move = self._arm_motion(state, T_base_map @ self._rolled(plan.T_map_pre))
+            except _GoalFailedError:
+                if hal is None or hal.roll_offset_rad == 0.0:
+                    raise
+                log.info("%s: pre-contact pose out of reach at the HAL roll: the task's roll",
+                         plan.task.dot_id)  # fmt: skip
+                hal.roll_offset_rad = 0.0
+                self._move = self._arm_motion(state, T_base_map @ plan.T_map_pre)
         refs = self._move.refs(self._t_ns)
         if self._move.done(self._t_ns):
             self._goto(Phase.PLACE, f"{plan.task.dot_id}: at the pre-contact pose")
@@ -1290,7 +1318,7 @@ class Manager:
         if self._move is None:
             q = np.asarray(state.arm_position_rad, dtype=float)
             T_a = self.kin.fk(q, TOOL_TIP_FRAME)
-            T_b = inv_T(T_base) @ plan.T_map_press
+            T_b = inv_T(T_base) @ self._rolled(plan.T_map_press)
             d = float(np.linalg.norm(T_b[:3, 3] - T_a[:3, 3]))
             t0 = time.perf_counter()
             try:
@@ -1322,7 +1350,8 @@ class Manager:
                 else self._belief(state)
             )
             try:
-                self._move = self._arm_motion(state, inv_T(T_base) @ plan.T_map_standoff)
+                T_standoff = self._rolled(plan.T_map_standoff)
+                self._move = self._arm_motion(state, inv_T(T_base) @ T_standoff)
             except _GoalFailedError as err:
                 log.warning("%s: retract not planned (%s); holding", plan.task.dot_id, err)
                 self._at_wall = True
@@ -1367,6 +1396,7 @@ class _HalRoutine:
     T_map_ee: list[F64]
     t0_ns: int
     routines: list[str] = field(default_factory=list)  # the HAL routines it serves
+    roll_offset_rad: float = 0.0  # its head roll from the task's: the dots are placed at it
     pose: int = 0
     step: str = "move"  # move -> settle -> dwell per pose
     step_t0_ns: int = 0

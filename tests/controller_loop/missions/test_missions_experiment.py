@@ -39,7 +39,7 @@ from waco_tools.robot.description import EE_FRAME, TOOL_TIP_FRAME, load_descript
 from waco_tools.robot.kinematics import ArmKinematics
 from waco_tools.scenario.loader import LoadedScenario, load_scenario
 from waco_tools.scenario.schema import ExperimentMission
-from waco_tools.tasks import task_poses
+from waco_tools.tasks import task_poses, tool_rotation
 
 F64 = np.ndarray
 DT_NS = 10_000_000  # the mission's 100 Hz
@@ -622,9 +622,20 @@ def test_paired_routines_measure_each_distinct_routine_once(
         assert plans[0].chosen.roll_deg != plans[0].hand_designed.roll_deg
     else:
         assert len(episodes) == 1 and len(hal_phases) == 1
-    commanded = next(t for t in task_poses(quick) if t.dot_id == "T1.0").position_m
+    task = next(t for t in task_poses(quick) if t.dot_id == "T1.0")
+    commanded = task.position_m
     for head, point in placed:
         assert np.linalg.norm(point - commanded) < 0.002, (head, point - commanded)
+    # each dot is placed at the head roll its routine measured at (no wrist turn back)
+    R0 = tool_rotation(task.face, 0.0)
+    rolls = {}
+    for r in reports:
+        R = R0.T @ np.asarray(r.data["T_map_tool"], dtype=float)[:3, :3]
+        rolls[r.data["head"]] = np.rad2deg(np.arctan2(R[1, 0], R[0, 0]))
+    paper, planned = plans[0].hand_designed.roll_deg, plans[0].chosen.roll_deg
+    expected = {"a": paper, "b": paper, "c": planned}
+    for head, roll in rolls.items():
+        assert abs((roll - expected[head] + 180.0) % 360.0 - 180.0) < 1.0, rolls
     # one HAL summary per head, each solved from its own routine's readings
     assert sorted(e.data["head"] for e in run.of("hal") if e.data.get("head")) == ["a", "b", "c"]
 
