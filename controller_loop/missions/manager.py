@@ -229,13 +229,10 @@ class ManagerConfig:
     press_m: float = 0.01  # the place move ends this far past the dot (no contact: failed)
     place_speed_m_s: float = 0.025  # mean speed of the place move
     contact_hold_s: float = 0.1
-    # ---- arm motions (stationary base): URDF velocity limits x scale, accel, jerk. Measured
-    # on the paper site's B.4 and C.4 experiments (2026-12-14): 6 rad/s^2 and 100 rad/s^3
-    # instead of 4 and 40 moved the head between HAL poses in ~0.35 s instead of ~0.5 s (the
-    # two routines' HAL phases 9.8 and 11.6 s instead of 11.2 and 13.0), dots as accurate
+    # ---- arm motions (stationary base): URDF velocity limits x scale, accel, jerk
     arm_velocity_scale: float = 0.9
-    arm_acceleration_rad_s2: float = 6.0
-    arm_jerk_rad_s3: float = 100.0
+    arm_acceleration_rad_s2: float = 4.0
+    arm_jerk_rad_s3: float = 40.0
     # ---- leaving
     backoff_m: float = 0.5
     backoff_speed_m_s: float = 0.3
