@@ -10,6 +10,7 @@ wall times, and the calibration's beam direction errors.
 
 from __future__ import annotations
 
+import resource
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ import numpy as np
 def run(mode: str = "default", hal_routine: str = "both") -> dict[str, Any]:
     from waco_tools.demo import demo_heads, run_demo
 
+    cpu0 = _cpu_s()
     with tempfile.TemporaryDirectory(prefix="waco_bench_demo_") as tmp:
         res = run_demo(
             Path(tmp) / "demo",
@@ -27,14 +29,23 @@ def run(mode: str = "default", hal_routine: str = "both") -> dict[str, Any]:
             workers=2,
             hal_routine=hal_routine,  # type: ignore[arg-type]
         )
+    cpu_s = _cpu_s() - cpu0
     sims = [s for s in res["simulations"] if s["unit"] != "loop"]
     loop = next((s for s in res["simulations"] if s["unit"] == "loop"), None)
     out: dict[str, Any] = {
         "mode": mode,
         "hal_routine": hal_routine,
         "wall_s": res["wall_s"],
+        # CPU seconds of this process and the pool's workers (reaped when the demo ends): the
+        # host's steal time is not in it, so cpu_s / 2 is what two idle cores would take
+        "cpu_s": round(cpu_s, 1),
         "units": len(sims),
         "unit_simulated_s_median": float(np.median([s["simulated_s"] for s in sims])),
+        # the work, independent of the host's speed: every simulation's simulated seconds
+        "simulated_s_total": round(
+            sum(s["simulated_s"] for s in res["simulations"]) + res["calibration"]["simulated_s"],
+            1,
+        ),
         "unit_wall_s_median": float(np.median([s["wall_s"] for s in sims])),
         "unit_realtime_factor_median": float(
             np.median([s["simulated_s"] / s["wall_s"] for s in sims])
@@ -61,6 +72,13 @@ def run(mode: str = "default", hal_routine: str = "both") -> dict[str, Any]:
         # the same dots against the simulator's exact marker tip (no total-station noise)
         out[f"{head}_true"] = _table_i(res[head].get("locations_true", {}))
     return out
+
+
+def _cpu_s() -> float:
+    """User + system CPU seconds of this process and its reaped children."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 def _table_i(locations: dict[str, Any]) -> dict[str, Any]:

@@ -263,12 +263,11 @@ class Controller:
         self._laser_mode = cfg.laser_mode
         self._single_request = False
         self._sync_counter = 0
-        # per setpoint frame: the event timer [ns] (0: every cycle)
+        # per setpoint frame: the event timer [ns] (0: every cycle), last (values, sent at)
         self._refresh_ns = tuple(
             self._setpoint_refresh_ns(codec.info(name)) for name in _SETPOINT_FRAMES
         )
-        # per slot: (values, encoded data, time sent [ns]) of the last frame sent
-        self._last_setpoints: list[tuple[Any, bytes, int] | None] = [None] * len(_SETPOINT_FRAMES)
+        self._last_setpoints: list[tuple[Any, int] | None] = [None] * len(_SETPOINT_FRAMES)
         # ---- references and safety
         self.references = References()
         self.references_stamp_ns: int | None = None
@@ -566,23 +565,19 @@ class Controller:
                 else 1 << 62
             )
             wheels = self._wheel_command(refs, age, safe, now_ns)
-            if self._setpoint_changed(_WHEEL_SLOT, wheels, now_ns):
+            if self._setpoint_due(_WHEEL_SLOT, wheels, now_ns):
                 wheel_signals = dict(zip(_WHEEL_SIGNAL_NAMES, wheels, strict=True))
-                msg = encode("wheel_setpoints", None, wheel_signals, stamp_ns=now_ns)
-                if self._setpoint_due(_WHEEL_SLOT, wheels, msg.data, now_ns):
-                    send(msg)
-                    sent += 1
+                send(encode("wheel_setpoints", None, wheel_signals, stamp_ns=now_ns))
+                sent += 1
             if all(self._arm_seen):
                 arm = self._arm_command(refs, age, safe)
-                if self._setpoint_changed(_ARM_SLOT, arm, now_ns):
+                if self._setpoint_due(_ARM_SLOT, arm, now_ns):
                     signals: dict[str, float] = dict(
                         zip(_ARM_SIGNAL_NAMES[int(arm.mode)], arm.values, strict=True)
                     )
                     signals["mode"] = int(arm.mode)
-                    msg = encode("arm_setpoints", None, signals, stamp_ns=now_ns)
-                    if self._setpoint_due(_ARM_SLOT, arm, msg.data, now_ns):
-                        send(msg)
-                        sent += 1
+                    send(encode("arm_setpoints", None, signals, stamp_ns=now_ns))
+                    sent += 1
             if self._laser_request_pending:
                 self._laser_request_id = (self._laser_request_id + 1) & 0xFF
                 request = {
@@ -606,23 +601,13 @@ class Controller:
             raise LoopError(f"{info.name}: sent on change but the DBC gives no event timer")
         return int(info.cycle_time_ms) * 1_000_000
 
-    def _setpoint_changed(self, slot: int, values: Any, now_ns: int) -> bool:
-        """Whether setpoint frame ``slot`` may go out this cycle (then it is encoded and
-        :meth:`_setpoint_due` decides): its values differ from the last frame's, its event
-        timer expired, or it is sent every cycle."""
+    def _setpoint_due(self, slot: int, values: Any, now_ns: int) -> bool:
+        """Whether setpoint frame ``slot`` goes out this cycle: its values changed, its event
+        timer expired, or it is sent every cycle; a frame that goes out is remembered."""
         last = self._last_setpoints[slot]
-        return last is None or last[0] != values or now_ns - last[2] >= self._refresh_ns[slot]
-
-    def _setpoint_due(self, slot: int, values: Any, data: bytearray, now_ns: int) -> bool:
-        """Whether the encoded setpoint frame ``data`` goes out: its bytes differ from the last
-        frame's or the event timer expired (values that changed below the signals' resolution
-        encode to the same frame: that is not a change); a frame that goes out is
-        remembered."""
-        last = self._last_setpoints[slot]
-        if last is not None and last[1] == data and now_ns - last[2] < self._refresh_ns[slot]:
-            self._last_setpoints[slot] = (values, last[1], last[2])
+        if last is not None and last[0] == values and now_ns - last[1] < self._refresh_ns[slot]:
             return False
-        self._last_setpoints[slot] = (values, bytes(data), now_ns)
+        self._last_setpoints[slot] = (values, now_ns)
         return True
 
     def _wheel_command(

@@ -83,7 +83,12 @@ from controller_loop.planning.mpc import (
     WholeBodyMpc,
     state_vector,
 )
-from controller_loop.planning.occupancy import Footprint, OccupancyConfig, OccupancyGrid
+from controller_loop.planning.occupancy import (
+    Footprint,
+    OccupancyConfig,
+    OccupancyGrid,
+    footprint_collides_any,
+)
 from controller_loop.planning.paths import BaseTrajectory, PathClock, angle_diff
 from controller_loop.planning.rrt_star import FootprintChecker, NavigationPlanner, RrtStarConfig
 from waco_tools.errors import HalError, RobotError
@@ -229,12 +234,19 @@ class ManagerConfig:
     press_m: float = 0.01  # the place move ends this far past the dot (no contact: failed)
     place_speed_m_s: float = 0.025  # mean speed of the place move
     contact_hold_s: float = 0.1
-    # ---- arm motions (stationary base): URDF velocity limits x scale, accel, jerk
+    # ---- arm motions (stationary base): URDF velocity limits x scale, accel, jerk. Measured
+    # on the paper site's B.4 and C.4 experiments (2026-12-14): 6 rad/s^2 and 100 rad/s^3
+    # instead of 4 and 40 moved the head between HAL poses in ~0.35 s instead of ~0.5 s (the
+    # two routines' HAL phases 9.8 and 11.6 s instead of 11.2 and 13.0), dots as accurate
     arm_velocity_scale: float = 0.9
-    arm_acceleration_rad_s2: float = 4.0
-    arm_jerk_rad_s3: float = 40.0
+    arm_acceleration_rad_s2: float = 6.0
+    arm_jerk_rad_s3: float = 100.0
     # ---- leaving
     backoff_m: float = 0.5
+    # navigating, a base whose bare footprint overlaps an obstacle backs up straight by the
+    # shortest of these that frees it (then plans again), at most escapes times per goal
+    escape_backup_m: tuple[float, ...] = (0.15, 0.3, 0.45, 0.6)
+    escapes: int = 3
     backoff_speed_m_s: float = 0.3
     # ---- time-outs [s]
     localize_timeout_s: float = 3.0
@@ -373,6 +385,16 @@ def line_trajectory(
     )  # fmt: skip
 
 
+class _StartBlockedError(Exception):
+    """Navigation cannot plan: even the bare carried footprint overlaps an obstacle where the
+    base stands (it drifted into a planning margin near an obstacle it turned past); backing
+    up ``distance_m`` straight frees it."""
+
+    def __init__(self, distance_m: float) -> None:
+        super().__init__(f"start pose in collision: backing up {distance_m:.2f} m frees it")
+        self.distance_m = distance_m
+
+
 class _GoalFailedError(Exception):
     """A dot (or pose goal) cannot be done: the reason goes into its 'failed' report.
 
@@ -462,6 +484,7 @@ class Manager:
         self._group = 0
         self._dot_over = False
         self._first_result = 0  # self.results[i:] are the current goal's
+        self._escapes = 0  # backups out of an obstacle's footprint for the current goal
         self.rate_hz = cfg.rate_hz
         self.site = site
         self.calibration = calibration
@@ -569,7 +592,10 @@ class Manager:
         if phase is Phase.BACKOFF:
             return self._backoff(state)
         if phase is Phase.NAVIGATE:
-            return self._navigate(state)
+            try:
+                return self._navigate(state)
+            except _StartBlockedError as err:
+                return self._escape(err.distance_m)
         if phase is Phase.APPROACH:
             return self._approach(state)
         if phase is Phase.HAL:
@@ -619,6 +645,7 @@ class Manager:
         self._reported = False
         self._hal_done = None
         self._groups, self._group, self._dot_over = None, 0, False
+        self._escapes = 0
         self._first_result = len(self.results)
         self.mpc.reset()
         goal = self.goals[self._k]
@@ -688,7 +715,8 @@ class Manager:
         self._move: _ArmMove | None = None
         self._still_since: int | None = None
         self._errors: deque[tuple[int, float]] = deque()
-        self._backoff_from: F64 | None = None
+        self._backoff_from: F64 | None = None  # (x, y, backward unit x, y) [odom]
+        self._backup_m: float | None = None  # this backoff's distance (None: backoff_m)
         self._end_replans = 0
         # navigation progress: (since [ns], furthest along the path [s], closest to the goal
         # [m], smallest heading error [rad])
@@ -793,14 +821,20 @@ class Manager:
 
     # ------------------------------------------------------------------ backoff
     def _backoff(self, state: RobotState) -> References:
-        xy = np.asarray(state.T_odom_base[:2, 3], dtype=float)
+        T = np.asarray(state.T_odom_base, dtype=float)
+        xy = T[:2, 3].copy()
         if self._backoff_from is None:
-            self._backoff_from = xy.copy()
-        if float(np.hypot(*(xy - self._backoff_from))) >= self.cfg.backoff_m:
+            # where it started and its backward direction (a base still rolling forward
+            # when the backoff begins must not count that as backing off)
+            self._backoff_from = np.r_[xy, -T[:2, 0] / max(float(np.hypot(*T[:2, 0])), 1e-9)]
+        distance_m = self._backup_m if self._backup_m is not None else self.cfg.backoff_m
+        start, back = self._backoff_from[:2], self._backoff_from[2:]
+        if float((xy - start) @ back) >= distance_m:
             self._at_wall = False
-            self._goto(Phase.NAVIGATE, f"{self._goal_name()}: clear of the wall")
+            clear = "clear of the wall" if self._backup_m is None else "backed up"
+            self._goto(Phase.NAVIGATE, f"{self._goal_name()}: {clear}")
             return References(arm_mode=ArmRefMode.HOLD)
-        if (self._t_ns - self._phase_t0_ns) / _NS > 3.0 * self.cfg.backoff_m / max(
+        if (self._t_ns - self._phase_t0_ns) / _NS > 3.0 * distance_m / max(
             self.cfg.backoff_speed_m_s, 1e-3
         ) + 2.0:
             raise _GoalFailedError("backoff: the base does not move back")
@@ -827,8 +861,10 @@ class Manager:
     def _plan_from(self, pose: F64, goal_xy: F64, goal_yaw: float) -> Any:
         """RRT* from the robot's pose. The robot may stand inside the planning margin of an
         obstacle (it drives on paths checked with the smaller check margin, and obstacles
-        appear): then the start would count as a collision, so it plans with the check
-        margin, or with the bare carried footprint, instead (escaping close quarters)."""
+        appear): then the start would count as a collision, or no turn out of it would be
+        free, so it plans with the check margin, or with the bare carried footprint, instead
+        (escaping close quarters). When even the bare footprint is stuck there, the base
+        backs up first (:class:`_StartBlockedError`) if that frees it."""
         margins = (self.cfg.footprint_margin_m, self.cfg.check_margin_m, 0.0)
         for i, margin in enumerate(margins):
             nav = (
@@ -836,7 +872,12 @@ class Manager:
                 if i == 0 and self._nav is not None
                 else NavigationPlanner(self.grid, self._footprint(margin), self.cfg.rrt)
             )
-            if nav.checker.pose_free(pose) or i == len(margins) - 1:
+            free = nav.checker.pose_free(pose) and _can_leave(nav.checker, pose)
+            if i == len(margins) - 1 and not free:
+                backup = self._escape_backup(pose, nav.checker)
+                if backup is not None:
+                    raise _StartBlockedError(backup)
+            if free or i == len(margins) - 1:
                 if i > 0:
                     log.info(
                         "%s: the base stands within %.2f m of an obstacle: planning with a "
@@ -849,6 +890,36 @@ class Manager:
                 self._nav = nav
                 return nav.plan(pose, goal_xy, goal_yaw)
         raise AssertionError("unreachable")
+
+    def _escape_backup(self, pose: F64, checker: FootprintChecker) -> float | None:
+        """The shortest of ``escape_backup_m`` that, backing straight up from ``pose``, frees
+        ``checker``'s footprint so that it can turn out (its rear half free all the way),
+        or None (none does, or the escapes of this goal are used up)."""
+        if self._escapes >= self.cfg.escapes:
+            return None
+        fp = checker.footprint
+        back = -np.array([math.cos(pose[2]), math.sin(pose[2]), 0.0])
+        rear = Footprint(fp.xmin_m, fp.ymin_m, 0.0, fp.ymax_m)
+        step_m = self.grid.resolution_m
+        for d in self.cfg.escape_backup_m:
+            end = pose + d * back
+            if not (checker.pose_free(end) and _can_leave(checker, end)):
+                continue
+            along = pose + np.linspace(0.0, d, max(2, math.ceil(d / step_m) + 1))[:, None] * back
+            if not footprint_collides_any(self.grid, rear, along):
+                return float(d)
+        return None
+
+    def _escape(self, distance_m: float) -> References:
+        """Back up ``distance_m`` (a backoff), then plan again (see :class:`_StartBlockedError`)."""
+        self._escapes += 1
+        self._goto(
+            Phase.BACKOFF,
+            f"{self._goal_name()}: the base stands in an obstacle's footprint, backing up "
+            f"{distance_m:.2f} m",
+        )
+        self._backup_m = distance_m
+        return References(arm_mode=ArmRefMode.HOLD)
 
     def _follow(self, path: Any, how: str) -> None:
         c = self.cfg
@@ -1372,6 +1443,17 @@ class Manager:
                     return refs
             self._next_goal(state, f"{plan.task.dot_id} retracted")
         return refs
+
+
+def _can_leave(checker: FootprintChecker, pose: F64, step_m: float = 0.3) -> bool:
+    """Whether a drive-and-turn path can start at ``pose``: some in-place turn (16 headings)
+    and a ``step_m`` drive after it are free (RRT* grows its tree only that way)."""
+    xy = np.asarray(pose[:2], dtype=float)
+    for h in float(pose[2]) + np.linspace(-np.pi, np.pi, 16, endpoint=False):
+        end = xy + step_m * np.array([math.cos(h), math.sin(h)])
+        if checker.turn_free(xy, float(pose[2]), float(h)) and checker.edge_free(xy, end):
+            return True
+    return False
 
 
 def _head_roll_deg(task: TaskPose) -> float:

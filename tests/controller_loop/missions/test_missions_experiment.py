@@ -29,7 +29,7 @@ from controller_loop.missions.experiment import (
     random_start_poses,
     unit_scenario,
 )
-from controller_loop.missions.manager import Phase
+from controller_loop.missions.manager import ManagerConfig, Phase
 from controller_loop.planning.occupancy import footprint_collisions
 from waco_tools.errors import ScenarioError
 from waco_tools.geometry import make_T, planar_T
@@ -370,6 +370,39 @@ def test_progress_is_measured_along_each_new_path(quick: LoadedScenario) -> None
         mission._t_ns = t0 + k * DT_NS
         mission._clock.t_robot_s = 0.002 * k
         assert not mission._nav_stalled(dist, 0.1), k
+
+
+def test_a_base_standing_in_an_obstacles_footprint_backs_up_then_plans(
+    quick: LoadedScenario, tmp_path: Path
+) -> None:
+    """A column just ahead and right of the base (as when a base following a path close by
+    an obstacle's corner drifts into its margin): the carried arm's footprint overlaps it,
+    so no path can start there (RRT*: start pose in collision). The base backs up straight
+    by the shortest distance that frees it, plans again and does the dot."""
+    data = yaml.safe_load(quick.text)
+    data["robot"]["calibration"] = str(quick.resolve(quick.spec.robot.calibration))
+    column = {"id": "K", "center": [3.35, 3.45], "size_m": [0.3, 0.3]}
+    data["building"]["as_planned"]["generator"]["columns"] = [column]
+    path = tmp_path / "column.yaml"
+    path.write_text(yaml.safe_dump(data))
+    loaded = load_scenario(path)
+    start = (3.0, 2.6, 90.0)
+    robot = IdealRobot(loaded, start)
+    run = run_mission(_unit(loaded, ["T1.0"], start), robot, max_s=150.0)
+    states = [e.data for e in run.of("state")]
+    backups = [d for d in states if d["to"] == "backoff" and "backing up" in d["reason"]]
+    assert len(backups) == 1, states
+    assert "T1.0" in run.placed, states  # the dot was done after the escape
+    # it backed up along its heading (-y) by the distance it named, before driving anywhere
+    backed_m = float(backups[0]["reason"].split("backing up ")[1].split(" m")[0])
+    assert backed_m in ManagerConfig().escape_backup_m
+    phases = [ph for _, ph, *_r in run.poses]
+    first_backoff = phases.index("backoff")
+    assert set(phases[:first_backoff]) <= {"idle", "startup", "navigate"}
+    assert run.poses[first_backoff][3] == pytest.approx(start[1])  # still at the start
+    after = next(i for i in range(first_backoff, len(phases)) if phases[i] == "navigate")
+    assert run.poses[after][2] == pytest.approx(start[0], abs=1e-6)
+    assert run.poses[after][3] == pytest.approx(start[1] - backed_m, abs=0.02)
 
 
 def test_operator_methods_pause_resume_abort(quick: LoadedScenario) -> None:
