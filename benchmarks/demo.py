@@ -2,10 +2,10 @@
 
 Calibration routine (16 poses) beside one A -> B -> C loop with the trolley dropped on the path,
 then 27 paired experiments (each dot from a random start 2.5-4 m away; the paper's HAL routine
-solved with the uncalibrated and the calibrated head, one dot each, and waco's planned routine
-with the calibrated head, a third dot), replay of the loop, evaluation. Reports Table I per
-head beside the paper, the wall time against the 10-minute goal, the per-unit simulated and
-wall times, and the calibration's beam direction errors.
+solved with the uncalibrated head, waco's planned routine with the calibrated head, one dot
+each), replay of the loop, evaluation. Reports Table I per head beside the paper, the wall
+time against the 10-minute goal, the CPU and simulated seconds behind it, the per-unit
+simulated and wall times, and the calibration's beam direction errors.
 """
 
 from __future__ import annotations
