@@ -12,7 +12,9 @@ Per dot (:class:`DotGoal`)::
   pose ``staging_m`` behind the HAL stance, over the occupancy grid of the as-planned model,
   updated from every LiDAR sweep (:attr:`RobotState.scan`); the footprint (base + the carried
   arm) is checked along the remaining path at each update and the path replanned on a
-  predicted collision. The MPC tracks the timed path (alpha = 0) with the arm carried in the
+  predicted collision. A base whose bare footprint overlaps an obstacle where it stands (no
+  path can start there) backs up straight first, the shortest of ``escape_backup_m`` that
+  frees it. The MPC tracks the timed path (alpha = 0) with the arm carried in the
   approach posture. Switch to **approach** when the believed tool is within ``approach_m`` of
   its target and the base heading within ``approach_heading_deg`` (or the path is done).
 - **approach**: the whole-body MPC (alpha = 1) brings the tool to the pre-HAL pose (the dot's
