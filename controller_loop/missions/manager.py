@@ -94,7 +94,7 @@ from controller_loop.planning.occupancy import (
 from controller_loop.planning.paths import BaseTrajectory, PathClock, angle_diff
 from controller_loop.planning.rrt_star import FootprintChecker, NavigationPlanner, RrtStarConfig
 from waco_tools.errors import HalError, RobotError
-from waco_tools.geometry import inv_T, yaw_of
+from waco_tools.geometry import inv_T, planar_T, yaw_of
 from waco_tools.hal.planning import HalPlanConfig, hal_stance, plan_hal
 from waco_tools.hal.replay import hal_result_dict
 from waco_tools.hal.solver import HalConfig, HalPose, HalResult, solve_hal
@@ -1333,10 +1333,7 @@ class Manager:
         hal = self._hal_done
         if hal is None or hal.roll_offset_rad == 0.0:
             return T_map_tool
-        c, s = math.cos(hal.roll_offset_rad), math.sin(hal.roll_offset_rad)
-        Rz = np.eye(4)
-        Rz[:2, :2] = [[c, -s], [s, c]]
-        return T_map_tool @ Rz
+        return T_map_tool @ planar_T(0.0, 0.0, hal.roll_offset_rad)  # about the tool's z
 
     def _adjust(self, state: RobotState) -> References:
         plan = self._plan()
