@@ -15,6 +15,9 @@ URDF link frames are recovered exactly (double precision) with the link's inerti
 from __future__ import annotations
 
 import logging
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -79,13 +82,43 @@ MARKER_DAMPING_RATIO = 0.2  # of critical damping, keeps the 50 g marker from ri
 # weighted by effective mass, which over-weights the lateral friction of a spinning wheel:
 # with isotropic friction, turning in place at +-2 rad/s gives 0.24 rad/s against the
 # Coulomb skid-steer prediction v b / (a^2 + b^2) = 0.70 rad/s. Halving the wheels' friction
-# along their axle brings it to 0.62 rad/s; rolling straight is unaffected.
+# along their axle brings it to 0.79 rad/s with sphere wheels (0.71 with cylinders, 2026-12-15);
+# rolling straight is unaffected.
 WHEEL_LATERAL_FRICTION_SCALE = 0.5
 # Soft wheel contacts (tyre compliance): a rigid four-wheeler on a plane is statically
 # indeterminate and Bullet loads one diagonal pair; 3e5 N/m (0.5 mm under 150 N per wheel),
 # about critically damped, spreads the weight over all four wheels.
 WHEEL_CONTACT_STIFFNESS_N_M = 3.0e5
 WHEEL_CONTACT_DAMPING_N_S_M = 4.0e3
+# Wheel collision shapes (``physics.wheel_contact``). Bullet's cylinder-triangle contacts make
+# up most of a step: on the paper site a step took 373 us with cylinder wheels, 147 us with
+# spheres of the wheel radius, 47 us without robot-building contacts (2026-12-15). A sphere
+# touches a flat floor at the same point below the axle; it also reaches 0.115 m further
+# sideways than the 0.1 m wide wheel (it meets a wall beside it early, never late).
+_CONTACT_URDFS: dict[tuple[str, str], str] = {}
+
+
+def contact_urdf(urdf_path: str | Path, wheel_contact: str) -> str:
+    """The URDF PyBullet loads: ``urdf_path`` itself for cylinder wheels, else a copy (one per
+    process, in a temporary directory) whose wheel collision cylinders are spheres."""
+    if wheel_contact == "cylinder":
+        return str(urdf_path)
+    key = (str(urdf_path), wheel_contact)
+    if key in _CONTACT_URDFS and Path(_CONTACT_URDFS[key]).exists():
+        return _CONTACT_URDFS[key]
+    root = ET.parse(urdf_path).getroot()
+    for link in WHEEL_LINKS:
+        geometry = root.find(f"./link[@name='{link}']/collision/geometry")
+        cylinder = None if geometry is None else geometry.find("cylinder")
+        if geometry is None or cylinder is None:
+            raise PlantError(f"{urdf_path}: wheel {link!r} has no collision cylinder")
+        geometry.remove(cylinder)
+        ET.SubElement(geometry, "sphere", radius=cylinder.get("radius", "nan"))
+    out_dir = Path(tempfile.mkdtemp(prefix="waco_urdf_"))
+    out = out_dir / f"{Path(urdf_path).stem}_{wheel_contact}_wheels.urdf"
+    ET.ElementTree(root).write(out)
+    _CONTACT_URDFS[key] = str(out)
+    return str(out)
 
 
 def quat_rotate(q_xyzw: F64, v: F64) -> F64:
@@ -175,7 +208,7 @@ class Plant:
         c: Any = self.world.client
         self._c = c
         try:
-            self._load_robot(str(URDF_PATH))
+            self._load_robot(contact_urdf(URDF_PATH, spec.physics.wheel_contact))
             self._init_sensors(loaded)
             self._settle(settle_s)
             self.world.reset_clock()

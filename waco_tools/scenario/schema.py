@@ -358,6 +358,9 @@ class SensorsSpec(Strict):
 
 class PhysicsSpec(Strict):
     rate_hz: Pos = 1000.0
+    # the wheels' collision shape in the physics: spheres of the wheel radius (one contact
+    # point each, ~2.5x faster steps) or the URDF's cylinders (see controller_loop.plant)
+    wheel_contact: Literal["sphere", "cylinder"] = "sphere"
     floor_friction: Pos = 0.9  # lateral friction coefficient wheel-floor
     wheel_rolling_friction: NonNeg = 0.002
     gravity_m_s2: Pos = 9.81

@@ -3,15 +3,19 @@ when turning, and its arm drives (position, velocity, torque) agree with pinocch
 
 from __future__ import annotations
 
+import dataclasses
+import xml.etree.ElementTree as ET
+
 import numpy as np
 import pytest
 from plant_fixtures import ROOM_M, box_room, scenario_at
 
 from controller_loop.errors import PlantError
 from controller_loop.plant import ArmMode, Plant
+from controller_loop.plant.plant import contact_urdf
 from waco_tools.geometry import R_to_rpy, wrap_angle, yaw_of
 from waco_tools.model.mesh import BuildingModel
-from waco_tools.robot.description import load_description
+from waco_tools.robot.description import URDF_PATH, WHEEL_LINKS, load_description
 from waco_tools.robot.kinematics import ArmKinematics
 from waco_tools.scenario.loader import LoadedScenario
 from waco_tools.scenario.schema import AsBuiltSpec, DynamicObstacle
@@ -103,6 +107,55 @@ def test_turning_in_place_skids(quick_loaded: LoadedScenario, room: BuildingMode
         assert np.linalg.norm(T[:2, 3] - [0.0, 1.0]) < 0.3  # it turns about a point near the base
 
 
+def with_wheel_contact(loaded: LoadedScenario, wheel_contact: str) -> LoadedScenario:
+    physics = loaded.spec.physics.model_copy(update={"wheel_contact": wheel_contact})
+    return dataclasses.replace(loaded, spec=loaded.spec.model_copy(update={"physics": physics}))
+
+
+def test_the_sphere_wheel_urdf_changes_only_the_wheel_collisions() -> None:
+    assert contact_urdf(URDF_PATH, "cylinder") == str(URDF_PATH)
+    path = contact_urdf(URDF_PATH, "sphere")
+    assert contact_urdf(URDF_PATH, "sphere") == path  # one copy per process
+    orig, new = ET.parse(URDF_PATH).getroot(), ET.parse(path).getroot()
+    for link in orig.iter("link"):
+        name = link.get("name")
+        before = link.find("collision/geometry")
+        after = new.find(f"./link[@name='{name}']/collision/geometry")
+        if name in WHEEL_LINKS:
+            assert before is not None and after is not None
+            assert [g.tag for g in after] == ["sphere"]
+            assert float(after[0].get("radius", "nan")) == pytest.approx(R_WHEEL)
+        elif before is not None:
+            assert after is not None
+            assert ET.tostring(before) == ET.tostring(after)
+    assert len(list(new.iter("joint"))) == len(list(orig.iter("joint")))
+
+
+def test_sphere_and_cylinder_wheels_stand_roll_and_skid_alike(
+    quick_loaded: LoadedScenario, room: BuildingModel
+) -> None:
+    """The two contact models: the same height, forward speed and skid-steer turn rate."""
+    out = {}
+    for contact in ("sphere", "cylinder"):
+        with Plant(with_wheel_contact(scenario_at(quick_loaded, 0.0, 1.0), contact), room) as p:
+            z = p.ground_truth_base_pose()[1][2, 3]
+            p.set_wheel_velocities([2.0] * 4)
+            p.run(1.0)
+            x0 = p.ground_truth_base_pose()[1][0, 3]
+            p.run(0.5)
+            v = (p.ground_truth_base_pose()[1][0, 3] - x0) / 0.5
+            p.set_wheel_velocities([-2.0, 2.0, -2.0, 2.0])
+            p.run(0.5)
+            y0 = yaw_of(p.ground_truth_base_pose()[1])
+            p.run(1.0)
+            rate = float(wrap_angle(yaw_of(p.ground_truth_base_pose()[1]) - y0))
+        out[contact] = (z, v, rate)
+    (z_s, v_s, w_s), (z_c, v_c, w_c) = out["sphere"], out["cylinder"]
+    assert z_s == pytest.approx(z_c, abs=0.003)
+    assert v_s == pytest.approx(v_c, rel=0.02)
+    assert w_s == pytest.approx(w_c, rel=0.15)
+
+
 def test_arm_position_mode_reaches_its_target_at_limited_speed(
     quick_loaded: LoadedScenario, room: BuildingModel
 ) -> None:
@@ -175,7 +228,7 @@ def test_commands_are_checked(plant: Plant) -> None:
         plant.set_arm_command("torque", [0.0] * 6)  # type: ignore[arg-type]
     # drives saturate at the URDF limits
     plant.set_wheel_velocities([100.0] * 4)
-    plant.run(0.5)
+    plant.run(1.0)  # past the wheelie of the step to full speed
     assert plant.read_wheel_encoders().velocity_rad_s == pytest.approx(
         [DESC.wheel_velocity_limit_rad_s] * 4, rel=0.02
     )
