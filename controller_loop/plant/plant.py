@@ -86,15 +86,24 @@ MARKER_DAMPING_RATIO = 0.2  # of critical damping, keeps the 50 g marker from ri
 # rolling straight is unaffected.
 WHEEL_LATERAL_FRICTION_SCALE = 0.5
 # Soft wheel contacts (tyre compliance): a rigid four-wheeler on a plane is statically
-# indeterminate and Bullet loads one diagonal pair; 3e5 N/m (0.5 mm under 150 N per wheel),
-# about critically damped, spreads the weight over all four wheels.
+# indeterminate and Bullet loads one diagonal pair; 3e5 N/m per contact point (a cylinder
+# wheel has two: 0.25 mm under 150 N per wheel), about critically damped, spreads the weight
+# over all four wheels.
 WHEEL_CONTACT_STIFFNESS_N_M = 3.0e5
 WHEEL_CONTACT_DAMPING_N_S_M = 4.0e3
 # Wheel collision shapes (``physics.wheel_contact``). Bullet's cylinder-triangle contacts make
 # up most of a step: on the paper site a step took 373 us with cylinder wheels, 147 us with
 # spheres of the wheel radius, 47 us without robot-building contacts (2026-12-15). A sphere
 # touches a flat floor at the same point below the axle; it also reaches 0.115 m further
-# sideways than the 0.1 m wide wheel (it meets a wall beside it early, never late).
+# sideways than the 0.1 m wide wheel (it meets a wall beside it early, never late). Over the
+# test room's calibration routine (arm moving, wheels braked) a sphere base without the
+# two rims' stiffness and some twist friction yawed 82 mdeg and pitched 46 mdeg peak to peak,
+# 24 and 10 on cylinders; with them 24 and 17. Twist friction (Bullet's spinning friction, a
+# length, combined with mu_floor) of 0.005 m matched the cylinders' yaw there and turns in
+# place at 0.62 rad/s (cylinders 0.71, 0.79 without; 0.025 m: 0.55 rad/s and 3 mdeg). The
+# braked wheels (velocity loops) creep more: the base moved 3.6 mm over the 48 s routine,
+# 0.6 mm on cylinders; the wheel encoders see it.
+SPHERE_WHEEL_SPINNING_FRICTION_M = 0.005
 _CONTACT_URDFS: dict[tuple[str, str], str] = {}
 
 
@@ -263,6 +272,9 @@ class Plant:
             c.changeDynamics(b, link, linearDamping=0.0, angularDamping=0.0)
         # Bullet combines rolling friction as rf_wheel * mu_floor (the floor carries none)
         rolling = spec.physics.wheel_rolling_friction / spec.physics.floor_friction
+        # a cylinder touches the floor at its two rims, a sphere at one point: the sphere
+        # carries both contacts' stiffness and some resistance to twisting
+        points = 1 if spec.physics.wheel_contact == "sphere" else 2
         for name in WHEEL_LINKS:
             c.changeDynamics(
                 b,
@@ -270,9 +282,9 @@ class Plant:
                 lateralFriction=1.0,
                 anisotropicFriction=[1.0, WHEEL_LATERAL_FRICTION_SCALE, 1.0],
                 rollingFriction=rolling,
-                spinningFriction=0.0,
-                contactStiffness=WHEEL_CONTACT_STIFFNESS_N_M,
-                contactDamping=WHEEL_CONTACT_DAMPING_N_S_M,
+                spinningFriction=SPHERE_WHEEL_SPINNING_FRICTION_M if points == 1 else 0.0,
+                contactStiffness=WHEEL_CONTACT_STIFFNESS_N_M * 2 / points,
+                contactDamping=WHEEL_CONTACT_DAMPING_N_S_M * 2 / points,
             )
         # the marker: a prismatic joint as a spring F = -k x - c v (stroke and k from ToolSpec)
         self._tool = tool = self._tool_spec()
