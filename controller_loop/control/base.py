@@ -56,8 +56,8 @@ class BaseControlConfig:
 
     v_max_m_s: float = 1.0
     omega_max_rad_s: float = 1.5
-    accel_max_m_s2: float = 0.5
-    alpha_max_rad_s2: float = 1.0
+    accel_max_m_s2: float = 1.0
+    alpha_max_rad_s2: float = 2.0
     # deceleration used when the controller brings the base to a stop in safe state
     stop_decel_m_s2: float = 1.5
     stop_alpha_rad_s2: float = 3.0

@@ -159,8 +159,8 @@ class ManagerConfig:
     # MPC tracks it closely: see mpc below)
     nav_speed_m_s: float = 0.8
     nav_yaw_rate_rad_s: float = 1.2
-    nav_accel_m_s2: float = 0.5
-    nav_alpha_rad_s2: float = 1.0
+    nav_accel_m_s2: float = 1.0
+    nav_alpha_rad_s2: float = 2.0
     staging_m: float = 0.35  # navigation goal: this far behind the HAL stance
     approach_m: float = 0.5  # tool this close to its target (and heading aligned): approach
     approach_heading_deg: float = 15.0

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from controller_loop.control.base import BaseControlConfig
 from controller_loop.can.bus import read_can_log
 from controller_loop.mission import MissionEvent, References, RobotState
 from controller_loop.simulation import (
@@ -93,10 +94,14 @@ def test_robot_drove_the_scripted_path(quick_log: Path) -> None:
             m.pose_stamped_to_T(msg).T_frame_body
             for _, _, msg in reader.messages([topics.GT_BASE_POSE])
         ]
-    # quick.yaml: 1 s standing still, then ramping at 0.5 m/s^2 toward 0.3 m/s along +x
+    # quick.yaml: 1 s standing still, then ramping at the controller's acceleration limit
+    # toward 0.3 m/s along +x (the log ends 0.5 s later)
     x = np.array([T[0, 3] for T in poses])
     assert abs(x[50] - x[0]) < 0.005
-    assert 0.05 < x[-1] - x[100] < 0.075  # 0.5 * 0.5 m/s^2 * (0.5 s)^2 = 62.5 mm
+    a = BaseControlConfig().accel_max_m_s2
+    t_ramp = min(0.5, 0.3 / a)
+    expected = 0.5 * a * t_ramp**2 + 0.3 * (0.5 - t_ramp)  # 105 mm at 1 m/s^2
+    assert 0.8 * expected < x[-1] - x[100] < 1.2 * expected
 
 
 def test_same_seed_gives_identical_bytes(tmp_path: Path, quick_scenario_path: Path) -> None:

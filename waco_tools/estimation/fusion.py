@@ -268,6 +268,24 @@ def _vec(v: ArrayLike, n: int, what: str, stamp_ns: int | None = None) -> F64:
     return a
 
 
+def hold_constant_velocity(
+    nav: gtsam.NavState, omega_base_rad_s: F64, dt_s: float
+) -> gtsam.NavState:
+    """``nav`` (base pose, ``map`` velocity) ``dt_s`` later at a constant angular rate
+    ``omega_base_rad_s`` [base_link] and a constant velocity in ``base_link``: a base turning
+    at a steady rate drives an arc, its velocity turning with it. The chord of the arc points
+    along the velocity at the half-way rotation, shortened by sin(a/2) / (a/2) for a turn of
+    a radians (exact for a velocity square to the rotation axis)."""
+    w = np.asarray(omega_base_rad_s, dtype=float)
+    R0 = nav.attitude()
+    half = 0.5 * float(np.linalg.norm(w)) * dt_s
+    v_base = R0.unrotate(nav.velocity())
+    R1 = R0.compose(gtsam.Rot3.Expmap(w * dt_s))
+    chord = R0.compose(gtsam.Rot3.Expmap(w * 0.5 * dt_s)).rotate(v_base) * dt_s
+    p1 = nav.position() + chord * float(np.sinc(half / np.pi))
+    return gtsam.NavState(R1, p1, R1.rotate(v_base))
+
+
 def _rigid(T: ArrayLike, what: str) -> F64:
     M = np.asarray(T, dtype=float)
     if M.shape != (4, 4) or not np.all(np.isfinite(M)):
@@ -621,16 +639,18 @@ class Fusion:
         return self._imu_gyro[i]
 
     def _handle_imu_gap(self, start_ns: int, stamp: int) -> None:
-        """Restart after an IMU gap: hold the last sample across it, inflate the priors."""
+        """Restart after an IMU gap: carry the state across it at constant velocity and
+        angular rate (the last sample's, bias-corrected) and inflate the priors. Holding the
+        last specific force instead would extrapolate an acceleration the base only keeps
+        for the ends of a ramp."""
         latest = self._latest
         assert latest is not None
         gap_s = (stamp - start_ns) / _NS
         self._n.imu_gaps += 1
         nav = self._pim.predict(latest.nav, latest.bias)  # at start_ns
-        hold = gtsam.PreintegratedImuMeasurements(self._params, latest.bias)
         i = bisect.bisect_right(self._imu_stamps, start_ns) - 1  # last sample before the gap
-        hold.integrateMeasurement(self._imu_accel[i], self._imu_gyro[i], gap_s)
-        nav = hold.predict(nav, latest.bias)
+        omega_base = self._R_base_imu @ latest.bias.correctGyroscope(self._imu_gyro[i])
+        nav = hold_constant_velocity(nav, omega_base, gap_s)
         cfg = self.config
         rot = math.hypot(cfg.reset_pose_sigma_rot_rad, cfg.reset_angular_rate_sigma_rad_s * gap_s)
         pos = math.hypot(cfg.reset_pose_sigma_pos_m, cfg.reset_velocity_sigma_m_s * gap_s)

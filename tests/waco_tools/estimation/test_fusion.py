@@ -46,6 +46,7 @@ from waco_tools.estimation import (
     FusionMode,
     PoseUpdate,
 )
+from waco_tools.estimation.fusion import hold_constant_velocity
 from waco_tools.geometry import make_T, planar_T
 
 DRIVE = Drive(((1.0, False), (8.0, True), (2.0, False), (8.0, True), (1.0, False)))
@@ -413,6 +414,24 @@ def test_imu_gap_resets_degrades_and_recovers(streams: Streams) -> None:
     assert FusionMode.DEGRADED in modes and modes[-1] is FusionMode.NOMINAL
     t = r.stamp_ns / NS
     assert position_errors(DRIVE, r)[t > 6.5].max() < 0.04
+
+
+@pytest.mark.parametrize("yaw_rate", [0.0, 0.8, -1.5])
+def test_the_gap_hold_drives_an_arc_at_constant_body_velocity(yaw_rate: float) -> None:
+    v, dt, yaw0 = 0.6, 0.4, 0.3  # m/s forward, s, rad
+    R0 = gtsam.Rot3.Yaw(yaw0)
+    nav = gtsam.NavState(R0, np.array([1.0, 2.0, 0.2]), R0.rotate(np.array([v, 0.0, 0.0])))
+    out = hold_constant_velocity(nav, np.array([0.0, 0.0, yaw_rate]), dt)
+    yaw1 = yaw0 + yaw_rate * dt
+    assert out.attitude().yaw() == pytest.approx(yaw1, abs=1e-12)
+    np.testing.assert_allclose(out.velocity(), [v * math.cos(yaw1), v * math.sin(yaw1), 0.0])
+    if yaw_rate == 0.0:
+        chord = np.array([v * dt * math.cos(yaw0), v * dt * math.sin(yaw0), 0.0])
+    else:  # the exact arc
+        r = v / yaw_rate
+        chord = r * np.array([math.sin(yaw1) - math.sin(yaw0), math.cos(yaw0) - math.cos(yaw1), 0])
+    moved = out.position() - np.array([1.0, 2.0, 0.2])
+    np.testing.assert_allclose(moved, chord, atol=1e-12)
 
 
 def test_wrong_start_relocalizes_on_consistent_poses(streams: Streams) -> None:
