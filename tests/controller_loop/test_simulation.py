@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controller_loop.control.base import BaseControlConfig
 from controller_loop.can.bus import read_can_log
+from controller_loop.control.base import BaseControlConfig
 from controller_loop.mission import MissionEvent, References, RobotState
 from controller_loop.simulation import (
     ScriptedDriver,
