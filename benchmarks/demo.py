@@ -36,6 +36,9 @@ def run(mode: str = "default", hal_routine: str = "both") -> dict[str, Any]:
         "mode": mode,
         "hal_routine": hal_routine,
         "wall_s": res["wall_s"],
+        # wall seconds from the start at which each part ended (the experiments run from the
+        # calibration's end; the loop's replay runs in this process beside them)
+        "timeline_s": res["timeline_s"],
         # CPU seconds of this process and the pool's workers (reaped when the demo ends): the
         # host's steal time is not in it, so cpu_s / 2 is what two idle cores would take
         "cpu_s": round(cpu_s, 1),

@@ -395,6 +395,11 @@ def run_demo(
     out: dict[str, Any] = {
         "mode": mode, "seed": seed, "workers": workers, "hal_routine": hal_routine,
     }  # fmt: skip
+    timeline: dict[str, float] = {}  # wall seconds from the start at which each part ended
+
+    def mark(what: str) -> None:
+        timeline[what] = round(time.perf_counter() - t0, 1)
+
     with _pool(workers) as pool:
         say(f"calibration routine ({CALIBRATION_POSES[mode]} poses) ...")
         calib_future = pool.submit(run_calibration, out_dir, mode)
@@ -405,6 +410,7 @@ def run_demo(
             loop_unit = Unit("loop", seed + 1000, loops=LOOPS[mode], hal_routine=loop_routine)
             loop_future = pool.submit(_simulate_unit, loop_unit, str(PAPER_SITE), str(out_dir))
         calib = _result(calib_future, "calibration")
+        mark("calibration")
         errs = ", ".join(
             f"{k} {v:.3f}" for k, v in calib["direction_error_deg"]["calibrated"].items()
         )
@@ -418,9 +424,12 @@ def run_demo(
             # localization does not depend on the head: one replay scores it (the loop drives
             # most); run here while the workers simulate the experiments
             loop_sim = _result(loop_future, "loop")
+            mark("loop")
             say(f"replaying {Path(loop_sim['log']).name} through localization ...")
             replay = replay_loop(Path(loop_sim["log"]), out_dir, heads["calibrated"])
+            mark("replay")
         sims = collect_units(futures, say)
+        mark("experiments")
     out["calibration"] = calib
     out["simulations"] = [_without_runs(sim) for sim in sims] + (
         [] if loop_sim is None else [_without_runs(loop_sim)]
@@ -429,6 +438,7 @@ def run_demo(
         replayed = max(sims, key=lambda r: float(r["simulated_s"]))
         say(f"replaying {Path(replayed['log']).name} through localization ...")
         replay = replay_loop(Path(replayed["log"]), out_dir, heads["calibrated"], "calibrated")
+        mark("replay")
     else:
         assert loop_sim is not None
         replayed = loop_sim
@@ -450,6 +460,8 @@ def run_demo(
     out["locations"] = out["calibrated"]["locations"]
     out["locations_true"] = out["calibrated"]["locations_true"]
     out["ape_rmse_m"] = out["calibrated"]["ape_rmse_m"]
+    mark("evaluation")
+    out["timeline_s"] = timeline
     out["wall_s"] = round(time.perf_counter() - t0, 1)
     write_json_atomic(out_dir / "demo.json", out)
     return out

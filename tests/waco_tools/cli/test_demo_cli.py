@@ -38,6 +38,10 @@ def test_quick_demo_runs_and_prints_table_i_twice(demo_run: dict[str, Any]) -> N
     assert summary["ape_rmse_m"] is not None and summary["ape_rmse_m"] < 0.01
     assert summary["head_routines"] == {"uncalibrated": "paper", "calibrated": "planned"}
     assert summary["locations"] == summary["calibrated"]["locations"]
+    times = summary["timeline_s"]  # quick: no loop; the longest experiment is replayed
+    assert set(times) == {"calibration", "experiments", "replay", "evaluation"}
+    assert 0.0 < times["calibration"] < times["experiments"] <= times["replay"]
+    assert times["replay"] <= times["evaluation"] <= summary["wall_s"]
     for head, routine in summary["head_routines"].items():
         report = (Path(summary[head]["report"]) / "report.md").read_text()
         assert f"{head} sensor head, {routine} HAL routine" in report.splitlines()[0]
