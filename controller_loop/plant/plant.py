@@ -42,6 +42,7 @@ from controller_loop.plant.sensors import (
     TotalStationModel,
     WheelEncoderModel,
     imu_truth,
+    quat_matrix,
     spawn_sensor_rngs,
 )
 from controller_loop.plant.world import Obstacle, World, as_vector, quiet_stdout
@@ -147,18 +148,6 @@ def quat_multiply(a_xyzw: F64, b_xyzw: F64) -> F64:
             aw * by - ax * bz + ay * bw + az * bx,
             aw * bz + ax * by - ay * bx + az * bw,
             aw * bw - ax * bx - ay * by - az * bz,
-        ]
-    )
-
-
-def quat_matrix(q_xyzw: F64) -> F64:
-    """Rotation matrix of one unit quaternion (x, y, z, w)."""
-    x, y, z, w = q_xyzw
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
     )
 

@@ -12,7 +12,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial.transform import Rotation, Slerp
 
 from controller_loop.errors import PlantError
 from controller_loop.plant.measurements import (
@@ -36,6 +35,19 @@ from waco_tools.scenario.schema import (
 F64 = NDArray[np.float64]
 
 STANDARD_GRAVITY_M_S2 = 9.80665  # for converting µg
+
+
+def quat_matrix(q_xyzw: ArrayLike) -> F64:
+    """Rotation matrix (3, 3) of a unit quaternion (x, y, z, w), or (N, 3, 3) of (N, 4)."""
+    x, y, z, w = np.moveaxis(np.asarray(q_xyzw, dtype=float), -1, 0)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=-2,
+    )
 
 
 class SensorRngs(NamedTuple):
@@ -94,22 +106,31 @@ class LidarModel:
 
     def column_poses(
         self, stamp_ns: int, times_ns: ArrayLike, p_map_lidar: ArrayLike, q_map_lidar: ArrayLike
-    ) -> tuple[F64, Rotation]:
-        """Lidar position [map] and orientation at each column's firing time.
+    ) -> tuple[F64, F64]:
+        """Lidar position [map] (C, 3) and orientation (C, 3, 3) at each column's firing time.
 
         ``times_ns`` (K,) must cover the sweep [stamp_ns, stamp_ns + period]; positions (K, 3)
-        are interpolated linearly, orientations (quaternions x, y, z, w) by slerp.
+        are interpolated linearly, orientations (quaternions x, y, z, w) by normalised lerp:
+        the samples are physics steps apart, where the lidar turns by milliradians and nlerp
+        is slerp to ~theta^3 / 12 (1e-9 rad at 2 mrad), at a tenth of scipy's Slerp's time.
         """
         t = np.asarray(times_ns, dtype=np.int64)
         p = np.asarray(p_map_lidar, dtype=float)
+        q = np.array(q_map_lidar, dtype=float)
         t_fire = stamp_ns + self.column_offset_ns
         if t[0] > t_fire[0] or t[-1] < t_fire[-1]:
             raise PlantError("lidar sweep poses do not cover the sweep")
         tf = (t_fire - t[0]).astype(float)
         tk = (t - t[0]).astype(float)
         pos = np.column_stack([np.interp(tf, tk, p[:, i]) for i in range(3)])
-        rot = Slerp(tk, Rotation.from_quat(np.asarray(q_map_lidar, dtype=float)))(tf)
-        return pos, rot
+        # one hemisphere (q and -q are the same rotation), then lerp within each segment
+        flip = np.cumprod(np.where(np.einsum("ij,ij->i", q[1:], q[:-1]) < 0.0, -1.0, 1.0))
+        q[1:] *= flip[:, None]
+        k = np.clip(np.searchsorted(tk, tf, side="right") - 1, 0, len(tk) - 2)
+        span = tk[k + 1] - tk[k]
+        w = np.divide(tf - tk[k], span, out=np.zeros_like(tf), where=span > 0.0)[:, None]
+        qi = (1.0 - w) * q[k] + w * q[k + 1]
+        return pos, quat_matrix(qi / np.linalg.norm(qi, axis=1, keepdims=True))
 
     def scan(
         self,
@@ -120,8 +141,7 @@ class LidarModel:
         caster: RayCaster,
     ) -> LidarScan:
         """Simulate one sweep starting at ``stamp_ns`` from the true lidar poses [map]."""
-        pos, rot = self.column_poses(stamp_ns, times_ns, p_map_lidar, q_map_lidar)
-        R = rot.as_matrix()  # (C, 3, 3)
+        pos, R = self.column_poses(stamp_ns, times_ns, p_map_lidar, q_map_lidar)
         d_local = self.directions_lidar
         # each column's beams rotated by its own orientation: (C, rings, 3) @ R^T
         d_map = d_local.reshape(self.n_columns, self.n_rings, 3) @ R.transpose(0, 2, 1)

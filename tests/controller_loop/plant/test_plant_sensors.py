@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from plant_fixtures import box_room, plane_residual_m
-from scipy.spatial.transform import Rotation
+from scipy.spatial.transform import Rotation, Slerp
 
 from controller_loop.errors import PlantError
 from controller_loop.plant.plant import quat_matrix, quat_multiply, quat_rotate
@@ -48,6 +48,24 @@ def test_quaternion_helpers_match_scipy() -> None:
         Rotation.from_quat(quat_multiply(q, b)).as_matrix(), prod, atol=1e-12
     )
     np.testing.assert_allclose(quat_matrix(q[3]), Rotation.from_quat(q[3]).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(quat_matrix(q), Rotation.from_quat(q).as_matrix(), atol=1e-12)
+
+
+def test_lidar_column_orientations_are_the_slerp_of_the_step_poses() -> None:
+    """A sweep's 1 kHz poses turning at 2 rad/s, the quaternions' signs mixed: nlerp of the
+    column orientations agrees with scipy's Slerp to 1e-9 rad."""
+    lidar = LidarModel(LidarSpec(), np.random.default_rng(0))
+    t = np.arange(0, lidar.period_ns + 1, 1_000_000)
+    yaw = 2.0 * t * 1e-9
+    rot = Rotation.from_euler("zyx", np.column_stack([yaw, 0.1 * np.sin(yaw), 0.05 + 0 * yaw]))
+    q = rot.as_quat() * np.where(np.arange(len(t)) % 3 == 1, -1.0, 1.0)[:, None]
+    p = np.column_stack([t * 1e-9, 0 * t, 0 * t + 0.5])
+    pos, R = lidar.column_poses(0, t, p, q)
+    t_fire = lidar.column_offset_ns.astype(float)
+    expected = Slerp(t.astype(float), rot)(t_fire)
+    angle = (expected.inv() * Rotation.from_matrix(R)).magnitude()
+    assert R.shape == (lidar.n_columns, 3, 3) and angle.max() < 1e-9
+    np.testing.assert_allclose(pos[:, 0], t_fire * 1e-9, atol=1e-12)
 
 
 def test_sensor_rngs_are_deterministic_and_independent() -> None:
