@@ -14,7 +14,9 @@ URDF link frames are recovered exactly (double precision) with the link's inerti
 
 from __future__ import annotations
 
+import atexit
 import logging
+import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -83,8 +85,8 @@ MARKER_DAMPING_RATIO = 0.2  # of critical damping, keeps the 50 g marker from ri
 # weighted by effective mass, which over-weights the lateral friction of a spinning wheel:
 # with isotropic friction, turning in place at +-2 rad/s gives 0.24 rad/s against the
 # Coulomb skid-steer prediction v b / (a^2 + b^2) = 0.70 rad/s. Halving the wheels' friction
-# along their axle brings it to 0.79 rad/s with sphere wheels (0.71 with cylinders, 2026-12-15);
-# rolling straight is unaffected.
+# along their axle brings it to 0.71 rad/s on cylinder wheels (0.62 on the sphere wheels
+# below, 2026-12-15); rolling straight is unaffected.
 WHEEL_LATERAL_FRICTION_SCALE = 0.5
 # Soft wheel contacts (tyre compliance): a rigid four-wheeler on a plane is statically
 # indeterminate and Bullet loads one diagonal pair; 3e5 N/m per contact point (a cylinder
@@ -93,8 +95,9 @@ WHEEL_LATERAL_FRICTION_SCALE = 0.5
 WHEEL_CONTACT_STIFFNESS_N_M = 3.0e5
 WHEEL_CONTACT_DAMPING_N_S_M = 4.0e3
 # Wheel collision shapes (``physics.wheel_contact``). Bullet's cylinder-triangle contacts make
-# up most of a step: on the paper site a step took 373 us with cylinder wheels, 147 us with
-# spheres of the wheel radius, 47 us without robot-building contacts (2026-12-15). A sphere
+# up most of a step: on the paper site (robot at rest, idle host, 2026-12-15) a step took
+# 225-234 us with cylinder wheels and 128-135 us with spheres of the wheel radius (116-122
+# without the twist friction below), 47 us without robot-building contacts. A sphere
 # touches a flat floor at the same point below the axle; it also reaches 0.115 m further
 # sideways than the 0.1 m wide wheel (it meets a wall beside it early, never late). Over the
 # test room's calibration routine (arm moving, wheels braked) a sphere base without the
@@ -125,6 +128,7 @@ def contact_urdf(urdf_path: str | Path, wheel_contact: str) -> str:
         geometry.remove(cylinder)
         ET.SubElement(geometry, "sphere", radius=cylinder.get("radius", "nan"))
     out_dir = Path(tempfile.mkdtemp(prefix="waco_urdf_"))
+    atexit.register(shutil.rmtree, out_dir, True)
     out = out_dir / f"{Path(urdf_path).stem}_{wheel_contact}_wheels.urdf"
     ET.ElementTree(root).write(out)
     _CONTACT_URDFS[key] = str(out)
