@@ -94,19 +94,11 @@ WHEEL_LATERAL_FRICTION_SCALE = 0.5
 # over all four wheels.
 WHEEL_CONTACT_STIFFNESS_N_M = 3.0e5
 WHEEL_CONTACT_DAMPING_N_S_M = 4.0e3
-# Wheel collision shapes (``physics.wheel_contact``). Bullet's cylinder-triangle contacts make
-# up most of a step: on the paper site (robot at rest, idle host, 2026-12-15) a step took
-# 225-234 us with cylinder wheels and 128-135 us with spheres of the wheel radius (116-122
-# without the twist friction below), 47 us without robot-building contacts. A sphere
-# touches a flat floor at the same point below the axle; it also reaches 0.115 m further
-# sideways than the 0.1 m wide wheel (it meets a wall beside it early, never late). Over the
-# test room's calibration routine (arm moving, wheels braked) a sphere base without the
-# two rims' stiffness and some twist friction yawed 82 mdeg and pitched 46 mdeg peak to peak,
-# 24 and 10 on cylinders; with them 24 and 17. Twist friction (Bullet's spinning friction, a
-# length, combined with mu_floor) of 0.005 m matched the cylinders' yaw there and turns in
-# place at 0.62 rad/s (cylinders 0.71, 0.79 without; 0.025 m: 0.55 rad/s and 3 mdeg). The
-# braked wheels (velocity loops) creep more: the base moved 3.6 mm over the 48 s routine,
-# 0.6 mm on cylinders; the wheel encoders see it.
+# Wheel collision shapes (``physics.wheel_contact``; step times and what the sphere model
+# changes: docs/robot.md). The sphere's twist friction (Bullet's spinning friction, a length,
+# combined with mu_floor): over the test room's calibration routine (arm moving, wheels
+# braked) the base yawed 82 mdeg peak to peak without it, 24 with 0.005 m (as on cylinders),
+# 3 with 0.025 m; turning in place it gives 0.62 rad/s (0.79 without, 0.55 with 0.025 m).
 SPHERE_WHEEL_SPINNING_FRICTION_M = 0.005
 _CONTACT_URDFS: dict[tuple[str, str], str] = {}
 
